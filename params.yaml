@@ -1,0 +1,20 @@
+data:
+  name: real
+  source:
+    repo_url: https://github.com/correlllab/Preemptive-BT_WRS-Bearing-Data
+    commit: 9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01
+    archive_url: '{repo_url}/archive/{commit}.tar.gz'
+    manifest: data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS
+    timeout_s: 60
+  experiments:
+    training: Twist-Training
+    reactive: Twist-Reactive-Verification
+    preemptive: Twist-Preemptive-Verification
+  sample_period_s: 0.02
+  window: 350
+stats:
+  time_source: timestamps
+  sd_ddof: 1
+  bootstrap_resamples: 10000
+  confidence: 0.95
+seed: 0

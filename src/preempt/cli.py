@@ -1,0 +1,62 @@
+"""The `preempt` command: one subcommand per pipeline stage, plus the user-facing tools.
+
+Each subcommand lives in its own module, which exposes `add_arguments(parser)` and
+`run(args) -> int`; this file only wires them together. Modules keep heavy imports
+(torch, mujoco) inside `run` so that `preempt --help` stays fast. Nothing imports this
+module.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import logging
+import sys
+from collections.abc import Sequence
+
+from preempt import __version__
+from preempt import log as plog
+
+#: name -> (module, one-line help). Order is the order shown by --help.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "compose-params": ("preempt.stages.compose", "write params.yaml from conf/ (as DVC does)"),
+    "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
+}
+
+log = logging.getLogger("preempt")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The full argument parser (every subcommand imported, so every --help works)."""
+    parser = argparse.ArgumentParser(
+        prog="preempt",
+        description="Decide when a robot should give up on a failing attempt "
+        "(Watson & Correll's preemptive makespan model, reproduced).",
+    )
+    parser.add_argument("--version", action="version", version=f"preempt {__version__}")
+    parser.add_argument("-v", "--verbose", action="count", default=0, help="debug logging")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name, (module_name, help_text) in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        doc = (module.__doc__ or help_text).strip()
+        cmd = sub.add_parser(
+            name, help=help_text, description=doc, formatter_class=argparse.RawTextHelpFormatter
+        )
+        module.add_arguments(cmd)
+        cmd.set_defaults(_run=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the console script; returns the exit status."""
+    args = build_parser().parse_args(argv)
+    plog.setup(args.verbose)
+    try:
+        return int(args._run(args) or 0)
+    except KeyboardInterrupt:
+        log.error("interrupted; outputs are written atomically, so nothing half-written is left")
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

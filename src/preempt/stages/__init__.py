@@ -1,0 +1,1 @@
+"""Small stage commands that belong to no library module."""

@@ -1,0 +1,27 @@
+"""Write params.yaml as the composition of conf/ (what DVC's Hydra integration does).
+
+`params.yaml` is committed and must always equal this composition (a test checks it);
+run this after editing conf/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+
+from preempt import config, io
+from preempt.paths import PARAMS_FILE
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("overrides", nargs="*", help="Hydra overrides, e.g. model=gru")
+    parser.add_argument("--out", default=str(PARAMS_FILE), help="where to write (params.yaml)")
+
+
+def run(args: argparse.Namespace) -> int:
+    params = config.compose(args.overrides)
+    io.write_text(args.out, config.dump_params(params))
+    log.info("wrote %s", args.out)
+    return 0
