@@ -1,0 +1,1 @@
+"""The dataset: fetch, validation, parsing, the columnar store, attempts, episodes, windows."""
