@@ -8,6 +8,8 @@ STAMP := $(VENV)/.installed
 MIRROR_DEFAULT := $(abspath ../shared/datasets)
 export PREEMPT_DATA_MIRROR ?= $(if $(wildcard $(MIRROR_DEFAULT)),$(MIRROR_DEFAULT),)
 export MUJOCO_GL ?= egl
+# Stages call `preempt`, `dvc` and friends from the project's environment.
+export PATH := $(abspath $(BIN)):$(PATH)
 
 .PHONY: install repro test lint format bench clean-venv
 

@@ -6,15 +6,25 @@ data:
     archive_url: '{repo_url}/archive/{commit}.tar.gz'
     manifest: data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS
     timeout_s: 60
+    skip:
+    - .gitignore
   experiments:
     training: Twist-Training
     reactive: Twist-Reactive-Verification
     preemptive: Twist-Preemptive-Verification
   sample_period_s: 0.02
   window: 350
+  contact:
+    baseline_samples: 25
+    threshold_n: 3.0
+    min_index: 150
+  detector:
+    decision_threshold: 0.9
+  preprocess:
+    workers: 1
 stats:
-  time_source: timestamps
-  sd_ddof: 1
+  time_source: samples
+  sd_ddof: 0
   bootstrap_resamples: 10000
   confidence: 0.95
 seed: 0

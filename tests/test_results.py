@@ -32,7 +32,8 @@ def test_roundtrip_and_render(tmp_path: Path) -> None:
     frag.write(tmp_path / "f.json")
     back = results.Fragment.read(tmp_path / "f.json")
     assert back == frag
-    results.write_table(back, tmp_path / "r.json", tmp_path / "r.md")
+    results.write_table(back, tmp_path / "r.json", tmp_path / "r.md", tmp_path / "m.json")
+    assert json.loads((tmp_path / "m.json").read_text())["n"] == {"reproduced": 3, "paper": None}
     rows = json.loads((tmp_path / "r.json").read_text())
     assert [r["id"] for r in rows] == ["m", "n"] and rows[1]["paper"] is None
     md = (tmp_path / "r.md").read_text()

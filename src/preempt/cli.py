@@ -20,6 +20,10 @@ from preempt import log as plog
 #: name -> (module, one-line help). Order is the order shown by --help.
 COMMANDS: dict[str, tuple[str, str]] = {
     "compose-params": ("preempt.stages.compose", "write params.yaml from conf/ (as DVC does)"),
+    "fetch": ("preempt.data.cli_fetch", "stage: fetch and verify the dataset into data/raw"),
+    "validate": ("preempt.data.cli_validate", "check attempt CSVs; print file:line: problem"),
+    "preprocess": ("preempt.data.cli_preprocess", "stage: attempt CSVs -> the Parquet store"),
+    "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
     "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
 }
 

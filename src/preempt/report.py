@@ -21,12 +21,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("fragments", nargs="+", type=Path, help="results fragments, in order")
     parser.add_argument("--json", type=Path, default=PAPER_FIGURES / "results.json")
     parser.add_argument("--md", type=Path, default=PAPER_FIGURES / "results.md")
+    parser.add_argument(
+        "--metrics",
+        type=Path,
+        default=PAPER_FIGURES / "metrics.json",
+        help="{id: {reproduced, paper}}, the form `dvc metrics show` lists",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
     table = results.merge([results.Fragment.read(p) for p in args.fragments])
     missing = [r.id for r in table.rows if r.reproduced is None]
-    results.write_table(table, args.json, args.md)
+    results.write_table(table, args.json, args.md, args.metrics)
     log.info("wrote %s and %s: %d rows", args.json, args.md, len(table.rows))
     if missing:
         log.warning("rows without a reproduced value: %s", ", ".join(missing))

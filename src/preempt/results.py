@@ -134,7 +134,15 @@ def render_markdown(table: Fragment) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write_table(table: Fragment, json_path: str | Path, md_path: str | Path) -> None:
-    """Write results.json (a list of rows) and results.md atomically."""
+def keyed(table: Fragment) -> dict[str, dict[str, float | None]]:
+    """`{id: {reproduced, paper}}`: the shape `dvc metrics show` can list (it skips lists)."""
+    return {r.id: {"reproduced": r.reproduced, "paper": r.paper} for r in table.rows}
+
+
+def write_table(
+    table: Fragment, json_path: str | Path, md_path: str | Path, metrics_path: str | Path
+) -> None:
+    """Write results.json (a list of rows), results.md and the keyed metrics, atomically."""
     io.write_json(json_path, [asdict(r) for r in table.rows])
     io.write_text(md_path, render_markdown(table))
+    io.write_json(metrics_path, keyed(table))

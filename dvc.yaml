@@ -1,0 +1,68 @@
+# The pipeline: raw CSV -> validate -> Parquet store -> statistics -> ... -> results table.
+# Each stage runs one `preempt` subcommand; paths are named here and nowhere else.
+stages:
+  # PREEMPT_DATA_MIRROR (a local copy of the archive) is deliberately not a dependency:
+  # mirror and upstream are byte-identical, which the committed manifest verifies per file.
+  fetch:
+    cmd: preempt fetch --out data/raw
+    deps:
+      - data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS
+      - src/preempt/data/fetch.py
+      - src/preempt/data/cli_fetch.py
+    params:
+      - data.source
+    outs:
+      - data/raw
+
+  preprocess:
+    cmd: preempt preprocess --raw data/raw --out data/store
+    deps:
+      - data/raw
+      - src/preempt/data/cli_preprocess.py
+      - src/preempt/data/preprocess.py
+      - src/preempt/data/validate.py
+      - src/preempt/data/contact.py
+      - src/preempt/data/store.py
+    params:
+      - data.experiments
+      - data.contact
+      - data.detector
+      - data.preprocess
+    outs:
+      - data/store
+
+  experiment_stats:
+    cmd: preempt experiment-stats --store data/store --out metrics/experiment_stats.json
+      --results metrics/results/experiment_stats.json
+    deps:
+      - data/store
+      - src/preempt/stats.py
+      - src/preempt/paper.py
+      - src/preempt/data/episodes.py
+    params:
+      - data.sample_period_s
+      - stats
+      - seed
+    metrics:
+      - metrics/experiment_stats.json:
+          cache: false
+    outs:
+      - metrics/results/experiment_stats.json:
+          cache: false
+
+  report:
+    cmd: preempt report metrics/results/experiment_stats.json
+      --json paper_figures/results.json --md paper_figures/results.md
+      --metrics paper_figures/metrics.json
+    deps:
+      - metrics/results/experiment_stats.json
+      - src/preempt/report.py
+      - src/preempt/results.py
+    metrics:
+      - paper_figures/results.json:
+          cache: false
+      - paper_figures/metrics.json:
+          cache: false
+    outs:
+      - paper_figures/results.md:
+          cache: false
