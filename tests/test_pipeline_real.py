@@ -15,6 +15,7 @@ from pipeline_copy import copy_project, run_dvc
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 
+
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory: pytest.TempPathFactory, mirror: Path) -> Path:
     repo = copy_project(tmp_path_factory.mktemp("project"))
