@@ -50,12 +50,35 @@ stages:
       - metrics/results/experiment_stats.json:
           cache: false
 
+  # The makespan model: closed forms derived from the chains of Fig. 3, checked against
+  # Eq. 9 / Eq. 1 as printed; the Fig. 6 sweep table. The predictor's operating point is a
+  # placeholder (params makespan.predictor_placeholder) until `detect` feeds
+  # --operating-point.
+  makespan:
+    cmd: preempt makespan stage --stats metrics/experiment_stats.json --params params.yaml
+      --fragment metrics/results/makespan.json --metrics metrics/makespan.json
+      --sweep metrics/makespan_sweep.csv
+    deps:
+      - metrics/experiment_stats.json
+      - src/preempt/makespan
+    params:
+      - makespan
+    metrics:
+      - metrics/makespan.json:
+          cache: false
+    outs:
+      - metrics/results/makespan.json:
+          cache: false
+      - metrics/makespan_sweep.csv:
+          cache: false
+
   report:
-    cmd: preempt report metrics/results/experiment_stats.json
+    cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
       - metrics/results/experiment_stats.json
+      - metrics/results/makespan.json
       - src/preempt/report.py
       - src/preempt/results.py
     metrics:

@@ -27,4 +27,28 @@ stats:
   sd_ddof: 0
   bootstrap_resamples: 10000
   confidence: 0.95
+makespan:
+  step_s: 1.0
+  seed: 0
+  apply_validity: true
+  simulate_episodes: 200000
+  predictor_placeholder:
+    source: assumed placeholder, replaced by the detect stage
+    mtn_s: 36.26
+    pos_given_success: 0.6
+    neg_given_success: 0.1
+    neg_given_failure: 0.5
+    pos_given_failure: 0.1
+  sweep:
+    points: 101
+    time_factor: 3.0
+    parameters:
+    - p_fail
+    - pos_given_success
+    - neg_given_success
+    - neg_given_failure
+    - pos_given_failure
+    - mtn_s
+    - mtf_s
+    - mts_s
 seed: 0

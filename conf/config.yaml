@@ -5,6 +5,7 @@
 defaults:
   - data: real
   - stats: paper
+  - makespan: paper
   - _self_
 
 seed: 0

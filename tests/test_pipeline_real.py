@@ -40,6 +40,9 @@ def test_every_row_reproduced(repro: Path) -> None:
         "preemptive_makespan_sd_s",
         "makespan_savings_pct",
         "kruskal_wallis_p",
+        "eq9_reactive_predicted_s",
+        "eq9_error_pct",
+        "eq1_printed_vs_derived",
     } <= ids
     assert all(isinstance(r["reproduced"], int | float) for r in rows), rows
     stats = json.loads((repro / "metrics/experiment_stats.json").read_text())

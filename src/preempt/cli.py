@@ -24,6 +24,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("preempt.data.cli_validate", "check attempt CSVs; print file:line: problem"),
     "preprocess": ("preempt.data.cli_preprocess", "stage: attempt CSVs -> the Parquet store"),
     "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
+    "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
     "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
 }
 

@@ -1,0 +1,35 @@
+"""The makespan model of a trial-and-error task, with and without a failure predictor.
+
+Modules, in reading order: `params` (checked inputs), `spec` (a retry graph as data),
+`solver` (fundamental matrix, numeric and symbolic), `chains` (the paper's Fig. 3A/3B),
+`formulas` (closed forms, printed and derived), `derive` (the symbolic check against
+Eq. 9 and Eq. 1), `simulate` (Monte Carlo), `decision` (should we preempt?), `sweep`
+(Fig. 6 data), `stage` (the DVC stage), `command` (the `preempt makespan` CLI).
+
+The everyday API is re-exported here; `spec`, `solver`, `chains`, `derive` import sympy
+and are imported from their modules.
+"""
+
+from preempt.makespan.formulas import (
+    eq1_printed,
+    eq9_printed,
+    preemptive_makespan,
+    reactive_makespan,
+)
+from preempt.makespan.params import (
+    MakespanInputError,
+    PredictorRates,
+    PreemptiveParams,
+    ReactiveParams,
+)
+
+__all__ = [
+    "MakespanInputError",
+    "PredictorRates",
+    "PreemptiveParams",
+    "ReactiveParams",
+    "eq1_printed",
+    "eq9_printed",
+    "preemptive_makespan",
+    "reactive_makespan",
+]
