@@ -72,13 +72,39 @@ stages:
       - metrics/makespan_sweep.csv:
           cache: false
 
+  sim_calibration:
+    cmd: preempt sim-calibrate --out metrics/sim
+      --results metrics/results/sim_calibration.json
+    deps:
+      - src/preempt/bt/robot.py
+      - src/preempt/sim/attempt.py
+      - src/preempt/sim/calibrate.py
+      - src/preempt/sim/command.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+    params:
+      - sim
+      - seed
+    metrics:
+      - metrics/sim/calibration.json:
+          cache: false
+    outs:
+      - metrics/sim/calibration.csv:
+          cache: false
+      - metrics/results/sim_calibration.json:
+          cache: false
+
   report:
     cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
+      metrics/results/sim_calibration.json
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
       - metrics/results/experiment_stats.json
       - metrics/results/makespan.json
+      - metrics/results/sim_calibration.json
       - src/preempt/report.py
       - src/preempt/results.py
     metrics:

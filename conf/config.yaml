@@ -6,6 +6,7 @@ defaults:
   - data: real
   - stats: paper
   - makespan: paper
+  - sim: default
   - _self_
 
 seed: 0

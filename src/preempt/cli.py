@@ -26,6 +26,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
     "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
     "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
+    "sim-calibrate": ("preempt.sim.command", "stage: simulated success rate vs pose noise"),
+    "collect": ("preempt.sim.collect_command", "simulate BT attempts into dataset-style CSVs"),
 }
 
 log = logging.getLogger("preempt")

@@ -1,0 +1,220 @@
+"""Parameters of the bearing-insertion simulator, grouped as in `conf/sim/default.yaml`.
+
+Why dataclasses and not the raw config dict: the physics code reads dozens of numbers
+in hot loops and in XML templates; typed, validated, frozen fields catch a misspelt or
+negative value once, at construction, with the key's name in the message.
+Units: metres, radians, seconds, newtons, newton-metres, kilograms.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from typing import Any, TypeVar
+
+__all__ = [
+    "CalibrationConfig",
+    "CollectConfig",
+    "DriveConfig",
+    "GeometryConfig",
+    "SensorConfig",
+    "SimConfig",
+    "SkillConfig",
+]
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class GeometryConfig:
+    """Plate, hole and bearing. The hole's capture radius is `clearance + chamfer`."""
+
+    bearing_diameter: float = 0.036
+    bearing_height: float = 0.012
+    clearance: float = 0.0001  # radial gap between bearing and hole wall
+    chamfer: float = 0.00035  # 45 degree chamfer: radial width = depth (calibrated)
+    hole_depth: float = 0.008  # seated depth (the hole has a floor)
+    ring_outer_radius: float = 0.032  # outer radius of the collision ring
+    plate_size: float = 0.12  # square plate (visual beyond the ring)
+    segments: int = 24  # convex pieces forming the ring around the hole
+    friction: float = 0.3  # sliding friction, bearing on plate
+    sensor_to_tip: float = 0.18  # lever from the F/T site to the bearing's bottom face
+
+    @property
+    def bearing_radius(self) -> float:
+        return self.bearing_diameter / 2.0
+
+    @property
+    def hole_radius(self) -> float:
+        return self.bearing_radius + self.clearance
+
+    @property
+    def capture_radius(self) -> float:
+        """Lateral offset below which the bearing's edge lands on the chamfer."""
+        return self.clearance + self.chamfer
+
+
+@dataclass(frozen=True)
+class DriveConfig:
+    """Compliant, force-limited end-effector drive: slides x, y, z and hinge rz.
+
+    Each axis is a position servo (stiffness `kp_*`, damping `kv_*`) whose force is
+    clipped to `force_*`: the bearing yields sideways on a chamfer instead of being
+    forced through the plate, as the real SmartHand's compliant fingers do.
+    """
+
+    kp_xy: float = 1000.0  # N/m
+    kp_z: float = 5000.0  # N/m: 2 mm below the floor presses > 5 N (guarded stop)
+    kp_rz: float = 5.0  # N m / rad
+    damping_ratio: float = 1.0
+    force_xy: float = 15.0  # N
+    force_z: float = 30.0  # N
+    torque_rz: float = 1.0  # N m
+    carriage_mass: float = 0.5  # kg, each moving stage and the gripper
+    settle_s: float = 0.5  # after the set point arrives, wait this long for the pose
+    position_tolerance: float = 0.0002  # m: REACHED when the pose is this close
+    angle_tolerance: float = 0.01  # rad
+
+
+@dataclass(frozen=True)
+class SensorConfig:
+    """The F/T sensor: sample period, white noise, per-attempt bias, quantisation.
+
+    Defaults measured on the real training data (samples 5-60 of every 5th file,
+    before contact): median per-attempt SD and SD of per-attempt means; the real
+    values are quantised to 0.1 N and 0.001 N m.
+    """
+
+    sample_period_s: float = 0.02
+    noise_sd: tuple[float, ...] = (0.26, 0.47, 0.62, 0.027, 0.024, 0.013)
+    bias_sd: tuple[float, ...] = (0.27, 0.48, 0.65, 0.028, 0.028, 0.012)
+    quantum: tuple[float, ...] = (0.1, 0.1, 0.1, 0.001, 0.001, 0.001)
+
+
+@dataclass(frozen=True)
+class SkillConfig:
+    """The scripted twist-insert attempt used for calibration (mirrors the BT's defaults)."""
+
+    approach_height: float = 0.02
+    approach_speed: float = 0.05
+    descend_speed: float = 0.005
+    contact_force: float = 5.0
+    overshoot: float = 0.002
+    twist_deg: float = 15.0
+    twist_speed: float = math.radians(30.0)
+    lift: float = 0.001
+    lift_speed: float = 0.005
+    push_speed: float = 0.005
+    at_z_tolerance: float = 0.0005
+    iterations: int = 6
+
+
+@dataclass(frozen=True)
+class CalibrationConfig:
+    """Success rate against lateral noise: `attempts` scripted attempts per noise level."""
+
+    noise_levels_mm: tuple[float, ...] = (0.0, 0.5, 0.875, 1.25, 1.75)
+    attempts: int = 60
+    workers: int = 2
+
+    def __post_init__(self) -> None:
+        if self.attempts < 1 or self.workers < 1 or not self.noise_levels_mm:
+            raise ValueError(
+                "sim.calibration: need attempts >= 1, workers >= 1 and >= 1 noise level"
+            )
+        if any(not (math.isfinite(v) and v >= 0) for v in self.noise_levels_mm):
+            raise ValueError(
+                f"sim.calibration.noise_levels_mm must be >= 0: {self.noise_levels_mm}"
+            )
+
+
+@dataclass(frozen=True)
+class CollectConfig:
+    """Closed-loop collection (`preempt collect`): the paper's experiment sizes."""
+
+    training_attempts: int = 250
+    reactive_episodes: int = 120
+
+    def __post_init__(self) -> None:
+        if self.training_attempts < 0 or self.reactive_episodes < 0:
+            raise ValueError("sim.collect: attempt and episode counts must be >= 0")
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """Everything the simulator needs; `from_mapping(params["sim"])` builds it."""
+
+    timestep: float = 0.001
+    lateral_sd: float = 0.000875  # the paper's N(0, 0.875 mm) in X and Y
+    geometry: GeometryConfig = field(default_factory=GeometryConfig)
+    drive: DriveConfig = field(default_factory=DriveConfig)
+    sensor: SensorConfig = field(default_factory=SensorConfig)
+    skill: SkillConfig = field(default_factory=SkillConfig)
+    calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
+    collect: CollectConfig = field(default_factory=CollectConfig)
+
+    def __post_init__(self) -> None:
+        if not 0 < self.timestep <= 0.005:
+            raise ValueError(f"sim.timestep must be in (0, 0.005] s, got {self.timestep}")
+        steps = self.sensor.sample_period_s / self.timestep
+        if abs(steps - round(steps)) > 1e-9 or round(steps) < 1:
+            raise ValueError(
+                "sim.sensor.sample_period_s must be a whole number of sim.timestep, got "
+                f"{self.sensor.sample_period_s} / {self.timestep}"
+            )
+        if self.lateral_sd < 0:
+            raise ValueError(f"sim.lateral_sd must be >= 0, got {self.lateral_sd}")
+        g = self.geometry
+        if g.chamfer >= g.hole_depth or g.clearance < 0 or g.chamfer < 0:
+            raise ValueError(
+                "sim.geometry: need 0 <= chamfer < hole_depth and clearance >= 0, got "
+                f"chamfer={g.chamfer}, hole_depth={g.hole_depth}, clearance={g.clearance}"
+            )
+        if g.ring_outer_radius <= g.hole_radius + g.chamfer or g.segments < 8:
+            raise ValueError(
+                "sim.geometry: ring_outer_radius must exceed hole radius + chamfer and "
+                f"segments must be >= 8, got {g.ring_outer_radius}, {g.segments}"
+            )
+        for name in ("noise_sd", "bias_sd", "quantum"):
+            if len(getattr(self.sensor, name)) != 6:
+                raise ValueError(f"sim.sensor.{name} needs 6 values (F_x..T_z)")
+
+    @property
+    def steps_per_sample(self) -> int:
+        return round(self.sensor.sample_period_s / self.timestep)
+
+    @classmethod
+    def from_mapping(cls, mapping: Mapping[str, Any]) -> SimConfig:
+        """Build from the `sim` section of params.yaml; unknown keys are an error."""
+        top = dict(mapping)
+        top.pop("name", None)
+        parts = {
+            "geometry": GeometryConfig,
+            "drive": DriveConfig,
+            "sensor": SensorConfig,
+            "skill": SkillConfig,
+            "calibration": CalibrationConfig,
+            "collect": CollectConfig,
+        }
+        kwargs: dict[str, Any] = {}
+        for key, value in top.items():
+            if key in parts:
+                kwargs[key] = _build(parts[key], value, f"sim.{key}")
+            elif key in ("timestep", "lateral_sd"):
+                kwargs[key] = float(value)
+            else:
+                raise ValueError(f"params.yaml: unknown key sim.{key} (see conf/sim/default.yaml)")
+        return cls(**kwargs)
+
+
+def _build(kind: type[T], value: Any, where: str) -> T:
+    if not isinstance(value, Mapping):
+        raise ValueError(f"params.yaml: {where} must be a mapping, got {type(value).__name__}")
+    known = {f.name: f for f in fields(kind)}  # type: ignore[arg-type]
+    kwargs: dict[str, Any] = {}
+    for key, item in value.items():
+        if key not in known:
+            raise ValueError(f"params.yaml: unknown key {where}.{key} (see conf/sim/default.yaml)")
+        kwargs[key] = tuple(float(v) for v in item) if isinstance(item, list | tuple) else item
+    return kind(**kwargs)
