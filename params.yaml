@@ -27,6 +27,69 @@ stats:
   sd_ddof: 0
   bootstrap_resamples: 10000
   confidence: 0.95
+model:
+  name: paper_fcn
+  standardize: false
+  train_stride: 1
+  val_stride: 1
+  net:
+    _target_: preempt.models.fcn.DilatedFCN
+    in_channels: 6
+    window: 350
+    filters:
+    - 16
+    - 16
+    kernels:
+    - 4
+    - 4
+    dilations:
+    - 4
+    - 8
+    pool: 4
+    hidden: 50
+    dropout: 0.5
+  optimizer:
+    _target_: torch.optim.SGD
+    _partial_: true
+    lr: 0.001
+    momentum: 0.125
+train:
+  name: paper
+  experiment: training
+  val_fraction: 0.2
+  sampling: stream
+  segment: 8192
+  attempts_per_step: 4
+  batch_size: 256
+  train_stride: null
+  val_stride: null
+  max_attempts: null
+  monitor: val/loss
+  monitor_mode: min
+  early_stopping_patience: null
+  resume: true
+  deterministic: true
+  threads: null
+  trainer:
+    max_epochs: 250
+    accelerator: cpu
+    devices: 1
+    strategy: auto
+    precision: 32-true
+    log_every_n_steps: 10
+    check_val_every_n_epoch: 1
+    limit_train_batches: null
+    limit_val_batches: null
+detect:
+  name: paper
+  threshold: 0.9
+  inclusive: false
+  window: 350
+  start: contact
+  start_offset_samples: 0
+  experiment: reactive
+  in_sample_experiment: training
+  recorded_experiment: preemptive
 makespan:
   step_s: 1.0
   seed: 0
@@ -126,4 +189,27 @@ sim:
   collect:
     training_attempts: 250
     reactive_episodes: 120
+figures:
+  dpi: 200
+  formats:
+  - png
+  - pdf
+  font_size: 10
+  palette:
+    reactive: '#E69F00'
+    preemptive: '#0072B2'
+    oracle: '#009E73'
+    ours: '#CC79A7'
+    neutral: '#999999'
+  edges:
+    success: '#009E73'
+    failure: '#D55E00'
+    negative: '#E69F00'
+    catastrophic: '#000000'
+  outcomes:
+    success: '#009E73'
+    failure: '#D55E00'
+    preempted: '#56B4E9'
+  timeline_min_attempts: 3
+  histogram_bin_s: 20
 seed: 0

@@ -5,8 +5,12 @@
 defaults:
   - data: real
   - stats: paper
+  - model: paper_fcn
+  - train: paper
+  - detect: paper
   - makespan: paper
   - sim: default
+  - figures: default
   - _self_
 
 seed: 0

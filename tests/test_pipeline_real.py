@@ -1,8 +1,10 @@
-"""`dvc repro` on the real data (from the mirror) in a throw-away copy of the project.
+"""The whole pipeline on the real data (from the mirror), CI-sized, in a throw-away copy.
 
-The foundation's acceptance test: fetch -> preprocess -> experiment_stats -> report runs
-through DVC, every results row gets a reproduced value, and a second `dvc repro` does
-nothing. Skipped without the mirror; CI has it.
+The acceptance test of the project: `dvc repro` runs every stage from fetch to the last
+figure with a small training configuration (`train=ci`, fewer simulated calibration
+attempts); every figure exists and is not blank; every results row has a reproduced
+value; afterwards `dvc status` is clean and a second `dvc repro` runs nothing. Skipped
+without the mirror; CI has it.
 """
 
 from __future__ import annotations
@@ -10,19 +12,49 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
+import yaml
+from PIL import Image
 from pipeline_copy import copy_project, run_dvc
 
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+#: CI-sized overrides of conf/ (the default is the paper's full configuration)
+CI_OVERRIDES = ["train=ci", "sim.calibration.attempts=8"]
 
 
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory: pytest.TempPathFactory, mirror: Path) -> Path:
     repo = copy_project(tmp_path_factory.mktemp("project"))
-    env = {"PREEMPT_DATA_MIRROR": str(mirror)}
-    done = run_dvc(repo, "repro", "report", env=env)
-    assert done.returncode == 0, done.stdout + done.stderr
+    from preempt import config
+
+    params = config.compose(CI_OVERRIDES, config_dir=repo / "conf")
+    (repo / "params.yaml").write_text(config.dump_params(params))
+    done = run_dvc(repo, "repro", env={"PREEMPT_DATA_MIRROR": str(mirror)}, timeout=1500)
+    assert done.returncode == 0, done.stdout[-5000:] + done.stderr[-5000:]
     return repo
+
+
+def _figure_pngs(repo: Path) -> list[Path]:
+    stages = yaml.safe_load((repo / "dvc.yaml").read_text())["stages"]
+    pngs = []
+    for name, stage in stages.items():
+        if name.startswith("fig"):
+            for out in stage.get("outs", []):
+                path = next(iter(out)) if isinstance(out, dict) else out
+                if path.endswith(".png"):
+                    pngs.append(repo / path)
+    return pngs
+
+
+def test_every_figure_exists_and_is_not_blank(repro: Path) -> None:
+    pngs = _figure_pngs(repro)
+    assert len(pngs) >= 10
+    for png in pngs:
+        assert png.exists(), png
+        pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
+        assert pixels.std() > 5.0 and (pixels < 128).mean() > 0.002, f"{png.name} looks blank"
 
 
 def test_every_row_reproduced(repro: Path) -> None:
@@ -43,17 +75,32 @@ def test_every_row_reproduced(repro: Path) -> None:
         "eq9_reactive_predicted_s",
         "eq9_error_pct",
         "eq1_printed_vs_derived",
+        "fcn_parameters",
+        "confusion_tp",
+        "confusion_fn",
+        "confusion_tn",
+        "confusion_fp",
+        "confusion_ncs",
+        "confusion_ncf",
+        "mts_s",
+        "mtf_s",
+        "mtn_s",
+        "mtp_s",
+        "eq1_predicted_preemptive_s",
+        "eq1_error_pct",
+        "authors_detector_mtn_s",
+        "detector_agreement_pct",
     } <= ids
-    assert all(isinstance(r["reproduced"], int | float) for r in rows), rows
+    missing = [r["id"] for r in rows if not isinstance(r["reproduced"], int | float)]
+    assert not missing, missing
     stats = json.loads((repro / "metrics/experiment_stats.json").read_text())
     assert stats["reactive"]["episodes"] == 120 and stats["preemptive"]["episodes"] == 120
     assert stats["training"]["attempts"] == 250
 
 
 def test_second_repro_does_nothing(repro: Path) -> None:
-    status = run_dvc(repro, "status", "report")
+    status = run_dvc(repro, "status")
     assert status.returncode == 0 and "up to date" in status.stdout.lower(), status.stdout
-    again = run_dvc(repro, "repro", "report")
-    assert again.returncode == 0
-    assert "didn't change" in again.stdout or "up to date" in again.stdout, again.stdout
+    again = run_dvc(repro, "repro")
+    assert again.returncode == 0, again.stderr
     assert "Running stage" not in again.stdout, again.stdout

@@ -24,10 +24,14 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "validate": ("preempt.data.cli_validate", "check attempt CSVs; print file:line: problem"),
     "preprocess": ("preempt.data.cli_preprocess", "stage: attempt CSVs -> the Parquet store"),
     "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
+    "train": ("preempt.train", "stage: train the FCN failure predictor; export the detector"),
+    "train-aggregate": ("preempt.training.aggregate", "tabulate a training sweep: mean ± SD"),
+    "detect": ("preempt.detect.stage", "stage: early failure detection; Eq. 1 from its confusion"),
     "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
     "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
     "sim-calibrate": ("preempt.sim.command", "stage: simulated success rate vs pose noise"),
     "collect": ("preempt.sim.collect_command", "simulate BT attempts into dataset-style CSVs"),
+    "figure": ("preempt.figures.command", "stage: draw one paper figure (PNG + PDF)"),
 }
 
 log = logging.getLogger("preempt")

@@ -1,0 +1,110 @@
+"""Beyond the paper: should the robot adopt preemption? The decision as attempts accrue.
+
+The paper notes that its closed form "might allow us to switch to an optimal policy
+after the robot has undergone sufficient training". This figure shows that decision
+made online (`preempt.makespan.decision.online_decisions`): after each reactive attempt
+(in time order), the posterior probability that the preemptive policy is faster, the
+expected saving with its credible interval, and where the recommendation flips. The
+per-attempt outcomes (TP, FN, TN, FP, NCS, NCF), durations and Neg times are our
+detector's on the held-out reactive experiment, from the detect stage's
+`metrics/detect_decisions.csv` (rows `source == "ours"`, `set == "reactive"`).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from preempt.figures.style import FigureInputError, Style, save_figure
+
+REQUIRED = ("attempt_id", "success", "code", "duration_s", "decision_time_s", "source", "set")
+POS, NEG, NONE = 1, -1, 0  # the detect stage's decision codes (preempt.detect.rule)
+#: recommend preemption once P(faster) exceeds this (the `decide` command's default)
+LEVEL = 0.95
+
+
+def outcome_sequence(
+    decisions: pd.DataFrame, experiment: str = "reactive", source: str = "ours"
+) -> tuple[list[str], np.ndarray, np.ndarray]:
+    """(outcomes, durations_s, negative_s) of one experiment's attempts, in time order."""
+    missing = [c for c in REQUIRED if c not in decisions.columns]
+    if missing:
+        raise FigureInputError(f"decisions table lacks columns {missing}; rerun `dvc repro detect`")
+    rows = decisions[(decisions["source"] == source) & (decisions["set"] == experiment)]
+    if rows.empty:
+        raise FigureInputError(
+            f"decisions table has no rows with source={source!r}, set={experiment!r} "
+            "(the detect stage needs a trained model: `dvc repro train detect`)"
+        )
+    rows = rows.sort_values("attempt_id", kind="stable")  # ids are in start-time order
+    success = rows["success"].astype(str).str.lower().isin(("true", "1")).to_numpy()
+    code = rows["code"].to_numpy(int)
+    bad = sorted(set(code) - {POS, NEG, NONE})
+    if bad:
+        raise FigureInputError(f"decisions table: unknown decision codes {bad}")
+    names = np.select(
+        [
+            success & (code == POS),
+            success & (code == NEG),
+            success,
+            ~success & (code == NEG),
+            ~success & (code == POS),
+        ],
+        ["tp", "fn", "ncs", "tn", "fp"],
+        default="ncf",
+    )
+    neg = np.where(code == NEG, rows["decision_time_s"].to_numpy(float), np.nan)
+    return list(names), rows["duration_s"].to_numpy(float), neg
+
+
+def make(
+    decisions: pd.DataFrame, out_stem: str | Path, style: Style, seed: int = 0
+) -> dict[str, Path]:
+    """Write the two-panel figure (P(preemption faster); expected saving)."""
+    from preempt.makespan.decision import online_decisions
+
+    outcomes, durations, negative = outcome_sequence(decisions)
+    online = online_decisions(outcomes, durations, negative, seed=seed, level=LEVEL)
+    n = np.arange(1, len(outcomes) + 1)
+    fig, (top, bottom) = style.figure(nrows=2, figsize=(7.0, 5.0), sharex=True)
+    blue = style.policy("preemptive")
+    top.plot(n, online.p_preemption_faster, color=blue, lw=1.8)
+    top.axhline(LEVEL, color="black", ls=":", lw=1, label=f"adopt above {LEVEL:g}")
+    top.fill_between(
+        n,
+        0,
+        1,
+        where=online.recommend,
+        color=blue,
+        alpha=0.1,
+        lw=0,
+        transform=top.get_xaxis_transform(),
+        label="preemption recommended",
+    )
+    for i in online.flips:
+        top.axvline(n[i], color=style.palette["neutral"], ls="--", lw=1)
+    top.set_ylim(0, 1.02)
+    top.set_ylabel("P(preemption faster)")
+    top.legend(frameon=False, loc="lower right")
+    bottom.fill_between(
+        n,
+        online.interval_low_s,
+        online.interval_high_s,
+        color=blue,
+        alpha=0.2,
+        lw=0,
+        label="95 % credible interval",
+    )
+    bottom.plot(n, online.expected_saving_s, color=blue, lw=1.8, label="expected saving")
+    bottom.axhline(0, color="black", lw=0.8)
+    bottom.set_ylabel("makespan saved by\npreemption (s per episode)")
+    bottom.set_xlabel("reactive attempts observed (held-out experiment, in time order)")
+    bottom.legend(frameon=False, loc="upper right")
+    top.set_title(
+        "Adopting preemption online: our detector's outcomes on the reactive attempts",
+        loc="left",
+        fontsize=style.font_size,
+    )
+    return save_figure(fig, out_stem, style)

@@ -1,0 +1,126 @@
+"""Fig. 5A-C: F/T readings and the detector's output for unclassified, TN and FP attempts.
+
+From the authors' own classifier: the preemptive experiment's files record the robot's
+live detector output (P(success), P(failure)) beside the F/T samples; the store keeps it
+as `detector` (NaN before the first output). One column per outcome, as in the paper:
+"unclassified" (no output above the threshold before the attempt ended: NCS or NCF),
+true negative (a failure classified Neg) and false positive (a failure classified Pos).
+Per outcome the attempt with the most detector outputs is shown (ties: the earliest),
+so the choice is deterministic and shows the detector working longest. Forces and
+torques are normalised per channel by their largest |value| in the attempt, as the
+paper's caption says it did.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from preempt.figures.style import FigureInputError, Style, save_figure
+
+#: (column title, the attempts it may show)
+PANELS = (
+    ("A: unclassified", ("NCS", "NCF")),
+    ("B: true negative", ("TN",)),
+    ("C: false positive", ("FP",)),
+)
+CHANNEL_COLOURS = ("#56B4E9", "#CC79A7", "#000000")  # x, y, z (no policy colour reused)
+
+
+def outcomes(attempts: pd.DataFrame) -> pd.Series:
+    """The paper's outcome name of each attempt from its label and first decision."""
+    decision = attempts["detector_decision"].astype(str)
+    success = attempts["success"].astype(bool)
+    names = np.select(
+        [
+            success & (decision == "success"),
+            success & (decision == "failure"),
+            success,
+            ~success & (decision == "failure"),
+            ~success & (decision == "success"),
+        ],
+        ["TP", "FN", "NCS", "TN", "FP"],
+        default="NCF",
+    )
+    return pd.Series(names, index=attempts.index, name="outcome")
+
+
+def pick(attempts: pd.DataFrame, experiment: str = "preemptive") -> dict[str, int]:
+    """Per panel, the attempt id with the most detector outputs (ties: the earliest)."""
+    exp = attempts[attempts["experiment"] == experiment]
+    if exp.empty:
+        raise FigureInputError(f"store has no {experiment!r} attempts (the recorded detector)")
+    names = outcomes(exp)
+    chosen: dict[str, int] = {}
+    for title, allowed in PANELS:
+        pool = exp[names.isin(allowed)]
+        if pool.empty:
+            raise FigureInputError(f"no {experiment} attempt is {'/'.join(allowed)} ({title})")
+        chosen[title] = int(pool["detector_n_outputs"].idxmax())
+    return chosen
+
+
+def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> dict[str, Path]:
+    """Write the 3 x 3 figure (forces, torques, detector output; one column per outcome)."""
+    chosen = pick(store.attempts)
+    fig, axes = style.figure(nrows=3, ncols=3, figsize=(11.0, 6.6), sharex="col")
+    names = outcomes(store.attempts.loc[list(chosen.values())])
+    for col, (title, aid) in enumerate(chosen.items()):
+        a = store.attempt(aid)
+        scale = np.abs(a.ft).max(axis=0)
+        scale[scale == 0] = 1.0
+        for k, axis in enumerate("xyz"):
+            c = CHANNEL_COLOURS[k]
+            axes[0, col].plot(a.t, a.ft[:, k] / scale[k], lw=0.7, color=c, label=f"F{axis}")
+            axes[1, col].plot(a.t, a.ft[:, 3 + k] / scale[3 + k], lw=0.7, color=c, label=f"T{axis}")
+        det = axes[2, col]
+        det.plot(
+            a.t,
+            a.detector[:, 1],
+            color=style.outcomes["failure"],
+            lw=1.5,
+            marker=".",
+            ms=3,
+            label="P(failure)",
+        )
+        det.plot(
+            a.t,
+            a.detector[:, 0],
+            color=style.outcomes["success"],
+            lw=1.5,
+            marker=".",
+            ms=3,
+            label="P(success)",
+        )
+        det.axhline(threshold, color="black", ls=":", lw=1, label=f"threshold {threshold:g}")
+        first = a.info["detector_first_time_s"]
+        if np.isfinite(first):
+            for row in range(3):
+                axes[row, col].axvline(first, color=style.palette["neutral"], ls="--", lw=1)
+        det.set_ylim(-0.05, 1.05)
+        det.set_xlabel("time in attempt (s)")
+        truth = "success" if a.info["success"] else "failure"
+        axes[0, col].set_title(
+            f"{title}\nattempt {aid}: {truth}, {names[aid]}", loc="left", fontsize=style.font_size
+        )
+        for row in (0, 1):
+            axes[row, col].set_ylim(-1.1, 1.1)
+    axes[0, 0].set_ylabel("force (normalised)")
+    axes[1, 0].set_ylabel("torque (normalised)")
+    axes[2, 0].set_ylabel("recorded detector output")
+    for row in (0, 1):
+        axes[row, 0].legend(frameon=False, ncol=3, loc="lower left", fontsize=style.font_size - 2)
+    # before the detector's first output the panel is empty: room for the legend there
+    axes[2, 0].legend(frameon=False, loc="upper left", fontsize=style.font_size - 2)
+    fig.suptitle(
+        "Preemptive experiment: F/T and the authors' recorded detector "
+        "(dashed: first detector output)",
+        x=0.01,
+        ha="left",
+        fontsize=style.font_size + 1,
+    )
+    fig.tight_layout()
+    return save_figure(fig, out_stem, style)

@@ -1,0 +1,1 @@
+"""Training of the window classifiers: data module, Lightning module, fit, aggregation."""

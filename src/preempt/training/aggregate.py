@@ -1,0 +1,155 @@
+"""Tabulate a Hydra multirun of `python -m preempt.train -m ...`: mean ± SD across seeds.
+
+Reads every `<sweep>/<job>/metrics.json` (written by each job), groups the jobs by their
+configuration (the job's Hydra overrides, from `.hydra/overrides.yaml`, other than `seed=`
+and those shared by all jobs; the model name where nothing is left) and writes
+`<out>/summary.csv` (one row per configuration: n seeds, mean and SD of each metric),
+`<out>/summary.md` (mean ± SD) and `<out>/summary.png` (bars with SD whiskers).
+SD is the sample SD (ddof 1); with one seed it is left empty.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+log = logging.getLogger(__name__)
+
+#: metrics summarised (those present in the jobs' metrics.json)
+METRICS = (
+    "val_window_acc",
+    "val_window_bacc",
+    "val_window_auc",
+    "val_attempt_acc",
+    "val_attempt_bacc",
+    "val_attempt_auc",
+    "val_attempt_last_auc",
+    "val_loss",
+    "parameters",
+    "fit_wall_s",
+)
+FIGURE_METRICS = ("val_window_auc", "val_attempt_auc", "val_window_bacc", "val_attempt_bacc")
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("sweep", type=Path, help="a multirun directory (multirun/<date>/<time>)")
+    parser.add_argument("--out", type=Path, default=None, help="output folder (default: sweep)")
+
+
+def load_jobs(sweep: Path) -> pd.DataFrame:
+    """One row per job (its metrics.json), with the job folder name."""
+    import pandas as pd
+
+    files = sorted(sweep.glob("*/metrics.json"))
+    if not files:
+        raise FileNotFoundError(
+            f"{sweep}: no */metrics.json; pass the folder of a finished "
+            "`python -m preempt.train -m ...` sweep"
+        )
+    rows, overrides = [], []
+    for f in files:
+        try:
+            metrics = json.loads(f.read_text())
+        except json.JSONDecodeError as err:
+            raise ValueError(f"{f}: not valid JSON ({err}); rerun that job") from err
+        rows.append({"job": f.parent.name, **metrics})
+        overrides.append(_overrides(f.parent))
+    common = set.intersection(*overrides)
+    for row, ov in zip(rows, overrides, strict=True):
+        row["config"] = " ".join(sorted(ov - common)) or str(row.get("model", row["job"]))
+    return pd.DataFrame(rows)
+
+
+def _overrides(job: Path) -> set[str]:
+    """The job's Hydra overrides other than the seed (empty if it has no record)."""
+    import yaml
+
+    path = job / ".hydra" / "overrides.yaml"
+    if not path.exists():
+        return set()
+    listed = yaml.safe_load(path.read_text()) or []
+    return {str(o) for o in listed if not str(o).startswith("seed=")}
+
+
+def summarise(jobs: pd.DataFrame) -> pd.DataFrame:
+    """Per configuration: seeds, and mean/SD of each metric (`<metric>_mean`, `_sd`)."""
+    import pandas as pd
+
+    present = [m for m in METRICS if m in jobs.columns]
+    if "config" not in jobs.columns:
+        jobs = jobs.assign(config=jobs["model"])
+    grouped = jobs.groupby("config", sort=True)
+    table = pd.DataFrame({"seeds": grouped["seed"].nunique()})
+    for m in present:
+        values = grouped[m].apply(lambda s: pd.to_numeric(s, errors="coerce"))
+        table[f"{m}_mean"] = values.groupby(level=0).mean()
+        table[f"{m}_sd"] = values.groupby(level=0).std(ddof=1)
+    return table.reset_index()
+
+
+def to_markdown(table: pd.DataFrame) -> str:
+    import pandas as pd
+
+    metrics = [c[: -len("_mean")] for c in table.columns if c.endswith("_mean")]
+    lines = [
+        "| configuration | seeds | " + " | ".join(metrics) + " |",
+        "| --- | --- | " + " | ".join("---" for _ in metrics) + " |",
+    ]
+    for _, r in table.iterrows():
+        cells = []
+        for m in metrics:
+            mean, sd = r[f"{m}_mean"], r[f"{m}_sd"]
+            if pd.isna(mean):
+                cells.append("—")
+                continue
+            text = f"{mean:.0f}" if m == "parameters" else f"{mean:.4g}"
+            cells.append(text + ("" if pd.isna(sd) else f" ± {sd:.2g}"))
+        lines.append(f"| {r['config']} | {int(r['seeds'])} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+    import pandas as pd
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from preempt import io
+
+    metrics = [m for m in FIGURE_METRICS if f"{m}_mean" in table.columns]
+    fig, ax = plt.subplots(figsize=(1.5 + 1.6 * len(metrics), 3.2))
+    width = 0.8 / max(len(table), 1)
+    x = np.arange(len(metrics))
+    for k, (_, r) in enumerate(table.iterrows()):
+        means = [r[f"{m}_mean"] for m in metrics]
+        sds = [0.0 if pd.isna(r[f"{m}_sd"]) else r[f"{m}_sd"] for m in metrics]
+        ax.bar(x + k * width, means, width, yerr=sds, capsize=3, label=r["config"])
+    ax.set_xticks(x + width * (len(table) - 1) / 2, [m.removeprefix("val_") for m in metrics])
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("validation (mean ± SD over seeds)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    with io.atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=120)
+    plt.close(fig)
+
+
+def run(args: argparse.Namespace) -> int:
+    from preempt import io
+
+    out = args.out or args.sweep
+    table = summarise(load_jobs(args.sweep))
+    with io.atomic_path(out / "summary.csv") as tmp:
+        table.to_csv(tmp, index=False)
+    io.write_text(out / "summary.md", to_markdown(table))
+    figure(table, out / "summary.png")
+    log.info("wrote %s/summary.{csv,md,png}: %d configurations", out, len(table))
+    return 0

@@ -1,0 +1,295 @@
+"""One training run from composed parameters: what the `train` stage and each Hydra job do.
+
+`fit(params, store, work_dir, ...)` instantiates `params.model.net` (its `_target_`,
+lightning-hydra-template style), trains it with Lightning on the windows of the
+`training` experiment, re-validates the best checkpoint and returns the metrics;
+`export` writes the deployable artefacts. Deterministic on CPU for a fixed seed: seeded
+everything, deterministic algorithms, no data-loader workers, and a per-epoch plan of
+steps that depends on (seed, epoch) only, which also makes resuming from `last.ckpt`
+continue the same run.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from preempt.training.data import StoreLike, WindowDataModule, attempt_set, split, window_starts
+
+log = logging.getLogger(__name__)
+
+CHECKPOINT_DIR = "checkpoints"
+
+
+def _clean(metrics: dict[str, Any]) -> dict[str, Any]:
+    """JSON-safe metrics (NaN -> None)."""
+    out: dict[str, Any] = {}
+    for k, v in metrics.items():
+        if isinstance(v, float) and not np.isfinite(v):
+            out[k] = None
+        else:
+            out[k] = v
+    return out
+
+
+def _stride(tcfg: dict[str, Any], mcfg: dict[str, Any], key: str) -> int:
+    """`train.<key>` when set (not null), else the model's own choice, else 1."""
+    value = tcfg.get(key)
+    if value is None:
+        value = mcfg.get(key, 1)
+    return int(value)
+
+
+def _trainer_kwargs(tcfg: dict[str, Any], mcfg: dict[str, Any]) -> dict[str, Any]:
+    """`train.trainer`, with `model.max_epochs` (where set) capping the epoch budget: the
+    slow rivals get fewer epochs than the paper's 250, and train=ci stays small."""
+    kwargs = dict(tcfg["trainer"])
+    cap = mcfg.get("max_epochs")
+    if cap is not None:
+        kwargs["max_epochs"] = min(int(cap), int(kwargs.get("max_epochs") or cap))
+    return kwargs
+
+
+def build_model(params: dict[str, Any]) -> Any:
+    """Instantiate `params.model.net` (a `_target_` config)."""
+    from hydra.utils import instantiate
+
+    return instantiate(params["model"]["net"], _convert_="all")
+
+
+def fit(
+    params: dict[str, Any],
+    store: StoreLike,
+    work_dir: Path,
+    live_dir: Path | None = None,
+    progress: bool = True,
+) -> tuple[dict[str, Any], Any]:
+    """Train one model; returns (metrics, trained LightningModule or rocket model)."""
+    import lightning.pytorch as pl
+    import torch
+
+    seed = int(params["seed"])
+    tcfg, mcfg = params["train"], params["model"]
+    window = int(params["data"]["window"])
+    pl.seed_everything(seed, workers=True, verbose=False)
+    if tcfg.get("threads"):
+        torch.set_num_threads(int(tcfg["threads"]))
+    model = build_model(params)
+    if not isinstance(model, torch.nn.Module):
+        return _fit_rocket(params, store, model), model
+
+    torch.use_deterministic_algorithms(bool(tcfg.get("deterministic", True)))
+    from hydra.utils import instantiate
+    from lightning.pytorch.callbacks import (
+        EarlyStopping,
+        LearningRateMonitor,
+        ModelCheckpoint,
+        TQDMProgressBar,
+    )
+
+    from preempt.models import count_parameters
+    from preempt.training.module import WindowLitModule
+
+    dm = WindowDataModule(
+        store,
+        window=window,
+        experiment=tcfg["experiment"],
+        val_fraction=float(tcfg["val_fraction"]),
+        seed=seed,
+        sampling=tcfg["sampling"],
+        attempts_per_step=int(tcfg["attempts_per_step"]),
+        batch_size=int(tcfg["batch_size"]),
+        train_stride=_stride(tcfg, mcfg, "train_stride"),
+        val_stride=_stride(tcfg, mcfg, "val_stride"),
+        max_attempts=tcfg.get("max_attempts"),
+        segment=tcfg.get("segment"),
+    )
+    standardize = bool(mcfg.get("standardize", False))
+    lit = WindowLitModule(
+        model,
+        instantiate(mcfg["optimizer"]),
+        batch_size=int(tcfg["batch_size"]),
+        channel_mean=dm.channel_mean if standardize else None,
+        channel_std=dm.channel_std if standardize else None,
+        seed=seed,
+    )
+    ckpt_dir = work_dir / CHECKPOINT_DIR
+    checkpoint = ModelCheckpoint(
+        dirpath=ckpt_dir,
+        filename="best",
+        monitor=tcfg["monitor"],
+        mode=tcfg["monitor_mode"],
+        save_last=True,
+        enable_version_counter=False,
+    )
+    callbacks: list[Any] = [checkpoint]
+    if progress:
+        callbacks.append(TQDMProgressBar(refresh_rate=10))
+    if tcfg.get("early_stopping_patience"):
+        callbacks.append(
+            EarlyStopping(
+                monitor=tcfg["monitor"],
+                mode=tcfg["monitor_mode"],
+                patience=int(tcfg["early_stopping_patience"]),
+            )
+        )
+    last = ckpt_dir / "last.ckpt"
+    _guard_checkpoints(params, ckpt_dir)
+    logger: Any = False
+    if live_dir is not None:
+        from dvclive.lightning import DVCLiveLogger
+
+        logger = DVCLiveLogger(
+            dir=str(live_dir),
+            save_dvc_exp=False,
+            dvcyaml=None,
+            resume=last.exists(),
+        )
+        callbacks.append(LearningRateMonitor(logging_interval="epoch"))  # needs a logger
+    trainer = pl.Trainer(
+        callbacks=callbacks,
+        logger=logger,
+        deterministic=bool(tcfg.get("deterministic", True)),
+        default_root_dir=str(work_dir),
+        reload_dataloaders_every_n_epochs=1,
+        enable_progress_bar=progress,
+        enable_model_summary=False,
+        num_sanity_val_steps=0,
+        **_trainer_kwargs(tcfg, mcfg),
+    )
+    resume = last if (tcfg.get("resume", True) and last.exists()) else None
+    if resume is not None:
+        log.info("resuming from %s", resume)
+    t0 = time.perf_counter()
+    trainer.fit(lit, datamodule=dm, ckpt_path=str(resume) if resume else None)
+    wall = time.perf_counter() - t0
+
+    best_path = checkpoint.best_model_path or str(last)
+    state = torch.load(best_path, map_location="cpu", weights_only=True)
+    lit.load_state_dict(state["state_dict"])
+    best_epoch = int(state["epoch"]) + 1  # 1-based: epochs completed at the best checkpoint
+    trainer.validate(lit, datamodule=dm, verbose=False)
+    summary = dm.summary()
+    epochs_run = int(trainer.current_epoch)
+    metrics = {
+        "model": mcfg["name"],
+        "train": tcfg["name"],
+        "seed": seed,
+        "parameters": count_parameters(model),
+        "best_epoch": best_epoch,
+        "epochs": epochs_run,
+        "global_steps": int(trainer.global_step),
+        "fit_wall_s": wall,
+        **{f"val_{k}": v for k, v in lit.last_val_metrics.items()},
+        **{k: v for k, v in summary.items() if k != "val_attempt_ids"},
+    }
+    return _clean(metrics), lit
+
+
+def run_fingerprint(params: dict[str, Any]) -> dict[str, Any]:
+    """What a checkpoint must have been trained with to be resumed: everything but the
+    epoch budget (extending `max_epochs` and resuming is legitimate)."""
+    train = {k: v for k, v in params["train"].items() if k != "resume"}
+    train["trainer"] = {k: v for k, v in train["trainer"].items() if k != "max_epochs"}
+    return {
+        "model": params["model"],
+        "train": train,
+        "window": params["data"]["window"],
+        "seed": params["seed"],
+    }
+
+
+def _guard_checkpoints(params: dict[str, Any], ckpt_dir: Path) -> None:
+    """Discard checkpoints of a run with other parameters, so they are never resumed."""
+    import json
+    import shutil
+
+    from preempt import io
+
+    stamp = ckpt_dir.with_name(ckpt_dir.name + ".json")  # beside, not in, Lightning's dir
+    wanted = run_fingerprint(params)
+    if ckpt_dir.exists() and any(ckpt_dir.glob("*.ckpt")):
+        try:
+            same = json.loads(stamp.read_text()) == json.loads(json.dumps(wanted))
+        except (OSError, json.JSONDecodeError):
+            same = False
+        if not same:
+            log.warning("%s: checkpoints of a run with other parameters; discarded", ckpt_dir)
+            shutil.rmtree(ckpt_dir)
+    io.write_json(stamp, wanted)
+
+
+def _windows(ft: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
+    """(N, C, window) copies of the windows at `starts` (only for the strided rocket set)."""
+    return ft[starts[:, None] + np.arange(window)[None, :]].transpose(0, 2, 1)
+
+
+def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[str, Any]:
+    """MiniRocket: fit on strided training windows, evaluate on strided validation windows."""
+    from preempt.training.module import evaluation_metrics
+
+    tcfg, mcfg = params["train"], params["model"]
+    window, seed = int(params["data"]["window"]), int(params["seed"])
+    full = attempt_set(store, tcfg["experiment"], window)
+    tr, va = split(full, float(tcfg["val_fraction"]), seed)
+    train_set, val_set = full.subset(tr), full.subset(va)
+    t_stride, v_stride = _stride(tcfg, mcfg, "train_stride"), _stride(tcfg, mcfg, "val_stride")
+    s_tr, o_tr = window_starts(train_set, window, t_stride)
+    s_va, o_va = window_starts(val_set, window, v_stride)
+    t0 = time.perf_counter()
+    model.fit(_windows(train_set.ft, s_tr, window), train_set.failure[o_tr])
+    p_fail = model.predict_proba(_windows(val_set.ft, s_va, window))[:, 1]
+    wall = time.perf_counter() - t0
+    y = val_set.failure[o_va]
+    val = evaluation_metrics(y, p_fail, o_va)
+    return _clean(
+        {
+            "model": mcfg["name"],
+            "train": tcfg["name"],
+            "seed": seed,
+            "parameters": 0,
+            "fit_wall_s": wall,
+            "val_loss": float(
+                -np.mean(np.log(np.clip(np.where(y == 1, p_fail, 1 - p_fail), 1e-12, None)))
+            ),
+            **{f"val_{k}": v for k, v in val.items()},
+            "train_attempts": len(train_set),
+            "val_attempts": len(val_set),
+            "train_windows_per_epoch": len(s_tr),
+            "val_windows": len(s_va),
+        }
+    )
+
+
+def export(lit: Any, params: dict[str, Any], out_dir: Path) -> list[Path]:
+    """Write `model.pt` (weights + config, loadable with weights_only=True) and
+    `detector.onnx` (raw windows (N, 6, window) -> [P(success), P(failure)])."""
+    import torch
+
+    from preempt import io
+
+    written: list[Path] = []
+    det = lit.detector()
+    model_pt = out_dir / "model.pt"
+    with io.atomic_path(model_pt) as tmp:
+        torch.save({"state_dict": det.state_dict(), "model": params["model"]}, tmp)
+    written.append(model_pt)
+    onnx_path = out_dir / "detector.onnx"
+    window = int(params["data"]["window"])
+    example = torch.zeros(1, det.model.in_channels, window)
+    with io.atomic_path(onnx_path) as tmp:
+        torch.onnx.export(
+            det,
+            (example,),
+            str(tmp),
+            dynamo=False,
+            input_names=["ft_window"],
+            output_names=["p_success_failure"],
+            dynamic_axes={"ft_window": {0: "n"}, "p_success_failure": {0: "n"}},
+        )
+    written.append(onnx_path)
+    return written

@@ -1,0 +1,96 @@
+"""The MDP/MJP figures: one DOT edge per chain edge, styled by kind; readable PNGs."""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from preempt.figures import chains
+from preempt.figures.style import Style
+from preempt.makespan import chains as mc
+
+EDGE = re.compile(r'^\s*"(?P<src>[^"]+)" -> "(?P<dst>[^"]+)" \[(?P<attrs>.*)\];$', re.M)
+MAKESPAN = {
+    "operating_point": {
+        "p_success": 0.4,
+        "mts_s": 30.0,
+        "mtf_s": 70.0,
+        "mtn_s": 20.0,
+        "joint": {"tp": 0.3, "fn": 0.1, "tn": 0.3, "fp": 0.1, "ncs": 0.1, "ncf": 0.1},
+        "predictor_is_placeholder": True,
+    }
+}
+
+
+def _edges(dot: str) -> list[tuple[str, str, str]]:
+    return [(m["src"], m["dst"], m["attrs"]) for m in EDGE.finditer(dot)]
+
+
+@pytest.mark.parametrize("name", sorted(chains.FIGURES))
+def test_one_dot_edge_per_chain_edge_with_its_style(name: str) -> None:
+    policy, view = chains.FIGURES[name]
+    spec = chains.spec_for(policy)
+    style = Style()
+    dot = chains.chain_dot(spec, view, {}, style)
+    drawn = [e for e in _edges(dot) if "chain_edge=true" in e[2]]
+    assert sorted((s, d) for s, d, _ in drawn) == sorted((e.src, e.dst) for e in spec.edges)
+    for (src, dst, attrs), edge in zip(drawn, spec.edges, strict=True):
+        assert (src, dst) == (edge.src, edge.dst)
+        assert f'kind="{edge.kind.value}"' in attrs
+        assert f'color="{style.edges[edge.kind.value]}"' in attrs
+        assert f'class="{chains.PATTERN[edge.kind]}"' in attrs
+    loops = [e for e in _edges(dot) if "chain_edge=false" in e[2]]
+    if view == "mdp":
+        assert loops == []
+    else:  # one stay self-loop per outcome state with a dwell time (not Run)
+        assert sorted(s for s, d, _ in loops) == sorted(
+            s.name for s in spec.transient if s.name != "Run"
+        )
+        assert all(s == d for s, d, _ in loops)
+
+
+def test_paper_caption_styles() -> None:
+    assert chains.PATTERN[mc.EdgeKind.SUCCESS] == "long-dash"
+    assert chains.PATTERN[mc.EdgeKind.FAILURE] == "short-dash"
+    assert chains.PATTERN[mc.EdgeKind.NEGATIVE] == "dot-dash"
+    long_on = chains.DASHES[mc.EdgeKind.SUCCESS][0]
+    assert long_on > chains.DASHES[mc.EdgeKind.FAILURE][0]  # long vs short dashes
+    assert len(chains.DASHES[mc.EdgeKind.NEGATIVE]) == 4  # dash, gap, dot, gap
+    style = Style()
+    assert style.edges["success"] != style.edges["failure"] != style.edges["negative"]
+
+
+def test_numbers_only_where_measured() -> None:
+    values = chains.chain_values(MAKESPAN)
+    assert values["p_S"] == pytest.approx(0.4) and values["p_F"] == pytest.approx(0.6)
+    assert "MTN" not in values and "p_TP" not in values  # placeholder predictor: symbols only
+    measured = {**MAKESPAN["operating_point"], "predictor_is_placeholder": False}
+    values = chains.chain_values({"operating_point": measured})
+    assert values["MTN"] == 20.0 and values["p_TP"] == pytest.approx(0.3)
+    dot = chains.chain_dot(mc.reactive_chain(), "mjp", chains.chain_values(MAKESPAN), Style())
+    assert "p_S = 0.4" in dot and "1/MTF = 0.0143" in dot and "1 - 1/MTS = 0.967" in dot
+
+
+def test_mdp_cost_labels_name_the_path_cost() -> None:
+    edges = chains.drawn_edges(mc.preemptive_chain(), "mdp", {})
+    cost = {(e.src, e.dst): e.label for e in edges}
+    assert cost[("TP", "Done")] == "+MTS"
+    assert cost[("TN", "Run")] == "+MTN" and cost[("FN", "Run")] == "+MTN"
+    assert cost[("FP", "Run")] == "+MTF" and cost[("Run", "TP")] == "p_TP"
+
+
+def test_bad_makespan_json_is_named() -> None:
+    with pytest.raises(ValueError, match="operating_point"):
+        chains.chain_values({"reactive": {}})
+
+
+@pytest.mark.parametrize("name", sorted(chains.FIGURES))
+def test_chain_figure_png(
+    name: str, tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
+) -> None:
+    written = chains.make(name, tmp_path / name, style, MAKESPAN)
+    assert set(written) == {"dot", "png"}
+    readable_png(written["png"])
