@@ -38,6 +38,7 @@ def test_roundtrip_and_render(tmp_path: Path) -> None:
     assert [r["id"] for r in rows] == ["m", "n"] and rows[1]["paper"] is None
     md = (tmp_path / "r.md").read_text()
     assert "| `m` | mean | 100 | 101 | s | +1.0 | timestamps |" in md and "## Algebra" in md
+    assert "| `n` | count | — | 3 |" in md
 
 
 def test_read_names_bad_file(tmp_path: Path) -> None:

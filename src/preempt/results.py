@@ -105,6 +105,8 @@ def merge(fragments: list[Fragment]) -> Fragment:
 def _fmt(value: float | None) -> str:
     if value is None:
         return "—"
+    if float(value).is_integer() and abs(value) < 1e12:
+        return f"{int(value):d}"
     if value != 0 and (abs(value) < 1e-3 or abs(value) >= 1e6):
         return f"{value:.3g}"
     return f"{value:.4g}"
