@@ -65,6 +65,19 @@ def confusion_sets(detect: Mapping[str, Any]) -> dict[str, dict[str, Any]]:
     return out
 
 
+def _cell_label(set_name: str, cell: str) -> str:
+    """A cell's name; under preemption a Neg ends the attempt, so FN cannot be observed.
+
+    The paper says so too: in the preemptive experiment every Neg is preempted and the
+    file records a failure, so its TN cell holds every Neg and its FN cell is empty.
+    """
+    if set_name == "authors_detector" and cell == "tn":
+        return "preempted\n(TN or FN)"
+    if set_name == "authors_detector" and cell == "fn":
+        return "FN\n(unseen)"
+    return cell.upper()
+
+
 def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[str, Path]:
     """Write the figure: one column (confusion matrix over time bars) per set."""
     sets = confusion_sets(detect)
@@ -100,7 +113,7 @@ def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[
                 ax.text(
                     j,
                     i,
-                    f"{cell.upper()}\n{int(grid[i, j])}\n({frac:.1%})",
+                    f"{_cell_label(name, cell)}\n{int(grid[i, j])}\n({frac:.1%})",
                     ha="center",
                     va="center",
                     fontsize=style.font_size - 1,
@@ -109,7 +122,8 @@ def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[
         ax.set_xticks(range(3), COLUMNS)
         ax.set_yticks(range(2), ROWS)
         ax.set_xlabel("first decision of the detector")
-        ax.set_ylabel("true outcome")
+        # preempted attempts never finish: the files label them failures, truth unknown
+        ax.set_ylabel("true outcome" if name == "held_out" else "outcome in the file")
         ax.grid(False)
         ax.set_title(f"{SETS[name]}\n{int(total)} attempts", loc="left", fontsize=style.font_size)
         bx = axes[1, col]
