@@ -91,8 +91,13 @@ def test_every_row_reproduced(repro: Path) -> None:
         "authors_detector_mtn_s",
         "detector_agreement_pct",
     } <= ids
+    # MTP (MTN) is undefined for a detector that never says Pos (Neg), as the barely
+    # trained CI-sized one may; any other missing value is a failure.
+    counts = json.loads((repro / "metrics/detect.json").read_text())["held_out"]["counts"]
+    undefined = {"mtp_s"} if counts["tp"] + counts["fp"] == 0 else set()
+    undefined |= {"mtn_s"} if counts["tn"] + counts["fn"] == 0 else set()
     missing = [r["id"] for r in rows if not isinstance(r["reproduced"], int | float)]
-    assert not missing, missing
+    assert set(missing) <= undefined, missing
     stats = json.loads((repro / "metrics/experiment_stats.json").read_text())
     assert stats["reactive"]["episodes"] == 120 and stats["preemptive"]["episodes"] == 120
     assert stats["training"]["attempts"] == 250

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -90,6 +91,15 @@ def test_sweep_regions() -> None:
     assert fn["saved_s"].is_monotonic_decreasing
     exp = table[table["is_experimental"]]
     assert exp["saved_s"].nunique() == 1  # the same point, whichever parameter is swept
+
+
+def test_sweep_skips_points_where_no_episode_ends() -> None:
+    # A detector that never says Pos: P(Neg | success) = 1 aborts every success (infinite).
+    op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.0, 0.0, 0.1, 0.0))
+    fn = sweep(op, points=11)
+    fn = fn[fn["parameter"] == "neg_given_success"]
+    assert fn["value"].max() < 1.0 and len(fn) == 10
+    assert np.isfinite(fn["preemptive_s"]).all()
 
 
 def test_stage_names_a_failed_validity_condition(tmp_path: Path, cfg: dict) -> None:

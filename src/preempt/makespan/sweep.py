@@ -10,6 +10,7 @@ table is tidy: one row per (parameter, value), every makespan form side by side,
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
 from typing import Any
@@ -44,6 +45,8 @@ _RATE_PARTNER = {
     "neg_given_failure": "pos_given_failure",
     "pos_given_failure": "neg_given_failure",
 }
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -117,9 +120,16 @@ def sweep(
         here = op.value(parameter)
         for value in grid(op, parameter, points, time_factor):
             point = op.with_value(parameter, float(value))
-            rows.append(
-                _row(parameter, float(value), bool(value == here), point, step_s, apply_validity)
-            )
+            try:
+                row = _row(
+                    parameter, float(value), bool(value == here), point, step_s, apply_validity
+                )
+            except MakespanInputError as err:
+                # e.g. P(Neg | success) = 1 - P(Pos | success) with P(Pos | success) = 0:
+                # no attempt can end the episode, the makespan is infinite; not a point
+                log.info("sweep %s = %.4g skipped: %s", parameter, value, err)
+                continue
+            rows.append(row)
     return pd.DataFrame(rows)
 
 
