@@ -12,7 +12,6 @@ from pathlib import Path
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 CONF_DIR = PROJECT_ROOT / "conf"
 PARAMS_FILE = Path("params.yaml")
-CHECKSUM_DIR = Path("data/checksums")
 RAW_DIR = Path("data/raw")
 STORE_DIR = Path("data/store")
 RESULTS_FRAGMENT_DIR = Path("metrics/results")

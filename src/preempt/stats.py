@@ -29,6 +29,7 @@ from scipy import stats as sps
 
 from preempt import config, io
 from preempt.data.episodes import TIME_SOURCES, attempt_durations, group_episodes
+from preempt.paths import PARAMS_FILE, RESULTS_FRAGMENT_DIR, STORE_DIR
 from preempt.results import Fragment, Row
 
 log = logging.getLogger(__name__)
@@ -41,9 +42,6 @@ class Interval:
     value: float
     low: float
     high: float
-
-    def text(self, unit: str = "s") -> str:
-        return f"{self.value:.2f} {unit} [95 % CI {self.low:.2f}, {self.high:.2f}]"
 
 
 def bootstrap_means(x: np.ndarray, resamples: int, rng: np.random.Generator) -> np.ndarray:
@@ -74,13 +72,12 @@ class ExperimentSummary:
     multi_attempt_episodes: int
     makespan_mean_s: float
     makespan_sd_s: float
-    makespan_mean_ci_s: tuple[float, float]
 
 
 def summarise(
     attempts: pd.DataFrame, time_source: str, sample_period_s: float, ddof: int
 ) -> tuple[ExperimentSummary, pd.DataFrame]:
-    """Statistics of one experiment's attempts and episodes (interval filled in later)."""
+    """Statistics of one experiment's attempts and episodes (its bootstrap comes after)."""
     grouped = group_episodes(attempts, time_source, sample_period_s)
     episodes = grouped.table
     success = attempts["success"].to_numpy(bool)
@@ -99,7 +96,6 @@ def summarise(
         multi_attempt_episodes=int((episodes["n_attempts"] > 1).sum()),
         makespan_mean_s=float(makespans.mean()),
         makespan_sd_s=float(makespans.std(ddof=ddof)),
-        makespan_mean_ci_s=(float("nan"), float("nan")),
     )
     return summary, episodes
 
@@ -374,15 +370,15 @@ def fragment(out: dict[str, Any]) -> Fragment:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--store", type=Path, default=Path("data/store"), help="the store")
-    parser.add_argument("--params", type=Path, default=Path("params.yaml"))
+    parser.add_argument("--store", type=Path, default=STORE_DIR, help="the store")
+    parser.add_argument("--params", type=Path, default=PARAMS_FILE)
     parser.add_argument(
         "--out", type=Path, default=Path("metrics/experiment_stats.json"), help="statistics"
     )
     parser.add_argument(
         "--results",
         type=Path,
-        default=Path("metrics/results/experiment_stats.json"),
+        default=RESULTS_FRAGMENT_DIR / "experiment_stats.json",
         help="this stage's results fragment",
     )
 

@@ -77,24 +77,16 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
             axes[0, col].plot(a.t, a.ft[:, k] / scale[k], lw=0.7, color=c, label=f"F{axis}")
             axes[1, col].plot(a.t, a.ft[:, 3 + k] / scale[3 + k], lw=0.7, color=c, label=f"T{axis}")
         det = axes[2, col]
-        det.plot(
-            a.t,
-            a.detector[:, 1],
-            color=style.outcomes["failure"],
-            lw=1.5,
-            marker=".",
-            ms=3,
-            label="P(failure)",
-        )
-        det.plot(
-            a.t,
-            a.detector[:, 0],
-            color=style.outcomes["success"],
-            lw=1.5,
-            marker=".",
-            ms=3,
-            label="P(success)",
-        )
+        for column, outcome in ((1, "failure"), (0, "success")):  # legend order kept
+            det.plot(
+                a.t,
+                a.detector[:, column],
+                color=style.outcomes[outcome],
+                lw=1.5,
+                marker=".",
+                ms=3,
+                label=f"P({outcome})",
+            )
         det.axhline(threshold, color="black", ls=":", lw=1, label=f"threshold {threshold:g}")
         first = a.info["detector_first_time_s"]
         if np.isfinite(first):

@@ -28,6 +28,12 @@ def _add_json(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
 
 
+def _add_task_times(p: argparse.ArgumentParser) -> None:
+    """--mts and --mtf: the task's own timing, shared by both calculators."""
+    p.add_argument("--mts", type=float, required=True, help="mean time to success, s")
+    p.add_argument("--mtf", type=float, required=True, help="mean time to failure, s")
+
+
 def _add_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--simulate", type=int, default=0, metavar="N", help="also run N Monte Carlo episodes"
@@ -62,8 +68,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         formatter_class=fmt,
     )
     r.add_argument("--p-success", type=float, required=True, help="P(attempt succeeds)")
-    r.add_argument("--mts", type=float, required=True, help="mean time to success, s")
-    r.add_argument("--mtf", type=float, required=True, help="mean time to failure, s")
+    _add_task_times(r)
     _add_sim(r)
     _add_json(r)
 
@@ -84,8 +89,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         ("ncf", "non-classified failure"),
     ):
         p.add_argument(f"--p-{name}", type=float, required=True, help=f"P({what})")
-    p.add_argument("--mts", type=float, required=True, help="mean time to success, s")
-    p.add_argument("--mtf", type=float, required=True, help="mean time to failure, s")
+    _add_task_times(p)
     p.add_argument("--mtn", type=float, required=True, help="mean time to negative, s")
     _add_sim(p)
     _add_json(p)

@@ -39,6 +39,15 @@ def wait(robot: Robot, tick: float, timeout: float) -> MotionState:
     return state
 
 
+def _press_down(
+    robot: Robot, bottom: float, speed: float, skill: SkillConfig, tick: float, timeout: float
+) -> MotionState:
+    """Move straight down towards `bottom`, stopping at the contact force (descend, push)."""
+    here = robot.pose()
+    robot.move_to(here.translated(dz=bottom - here.z), speed=speed, stop_force=skill.contact_force)
+    return wait(robot, tick, timeout)
+
+
 def run_scripted_attempt(
     robot: Robot, skill: SkillConfig, tick: float = 0.02, hole: Pose | None = None
 ) -> AttemptResult:
@@ -49,13 +58,7 @@ def run_scripted_attempt(
     timeout = 30.0
     robot.move_to(hole.translated(dz=skill.approach_height), speed=skill.approach_speed)
     wait(robot, tick, timeout)
-    here = robot.pose()
-    robot.move_to(
-        here.translated(dz=bottom - here.z),
-        speed=skill.descend_speed,
-        stop_force=skill.contact_force,
-    )
-    descent = wait(robot, tick, timeout)
+    descent = _press_down(robot, bottom, skill.descend_speed, skill, tick, timeout)
     if descent is not MotionState.CONTACT:
         return AttemptResult(False, 0, robot.now() - t0, descent)
     angle = math.radians(skill.twist_deg)
@@ -65,13 +68,7 @@ def run_scripted_attempt(
         wait(robot, tick, timeout)
         robot.move_to(robot.pose().translated(dz=skill.lift), speed=skill.lift_speed)
         wait(robot, tick, timeout)
-        here = robot.pose()
-        robot.move_to(
-            here.translated(dz=bottom - here.z),
-            speed=skill.push_speed,
-            stop_force=skill.contact_force,
-        )
-        wait(robot, tick, timeout)
+        _press_down(robot, bottom, skill.push_speed, skill, tick, timeout)
         if abs(robot.pose().z - hole.z) <= skill.at_z_tolerance:
             return AttemptResult(True, i + 1, robot.now() - t0, descent)
     return AttemptResult(False, skill.iterations, robot.now() - t0, descent)
