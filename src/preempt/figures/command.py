@@ -15,6 +15,9 @@ atomically. Inputs by figure:
   fig5abc_detector_traces                    --store data/store (recorded detector)
   fig6_sweep                                 --sweep metrics/makespan_sweep.csv
   fig_adoption_decision                      --decisions metrics/detect_decisions.csv
+
+Figures in `DRAWN` take their inputs as `--input KEY=PATH` (repeatable); their module
+exposes `draw(name, inputs, out, style, params) -> {format: path}` and documents its keys.
 """
 
 from __future__ import annotations
@@ -44,10 +47,24 @@ NAMES = (
     "fig6_sweep",
     "fig_adoption_decision",
 )
+#: name -> module exposing `draw(name, inputs, out, style, params)`; one module may draw several.
+DRAWN: dict[str, str] = {
+    "fig1_sequence": "preempt.figures.sequence",
+    "fig4a_setup": "preempt.figures.setup",
+    "fig5a_unclassified": "preempt.figures.our_traces",
+    "fig5b_true_negative": "preempt.figures.our_traces",
+    "fig5c_false_positive": "preempt.figures.our_traces",
+    "fig_training_curves": "preempt.figures.training_curves",
+    "fig_ablation": "preempt.figures.ablation",
+    "fig_threshold": "preempt.figures.threshold",
+    "fig_model_vs_experiment": "preempt.figures.model_vs_experiment",
+    "fig_sim_calibration": "preempt.figures.sim_calibration",
+    "fig_sim_closed_loop": "preempt.figures.sim_closed_loop",
+}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", choices=NAMES, help="which figure")
+    parser.add_argument("name", choices=(*NAMES, *DRAWN), help="which figure")
     parser.add_argument(
         "--out", type=Path, required=True, help="output path stem, e.g. paper_figures/fig6_sweep"
     )
@@ -59,6 +76,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--decisions", type=Path, help="metrics/detect_decisions.csv (fig_adoption_decision)"
     )
+    parser.add_argument(
+        "--input",
+        action="append",
+        default=[],
+        metavar="KEY=PATH",
+        help="an input of a figure in DRAWN (see its module's docstring); repeatable",
+    )
+
+
+def _inputs(pairs: list[str], name: str) -> dict[str, Path]:
+    """Parse `--input KEY=PATH` pairs; every PATH must exist (it is a stage dependency)."""
+    inputs: dict[str, Path] = {}
+    for pair in pairs:
+        key, sep, value = pair.partition("=")
+        if not sep or not key or not value:
+            raise SystemExit(f"preempt figure {name}: --input {pair!r} is not KEY=PATH")
+        inputs[key] = _need(Path(value), f"--input {key}", name)
+    return inputs
 
 
 def _need(value: Path | None, flag: str, name: str) -> Path:
@@ -83,7 +118,12 @@ def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     style = Style.from_params(params)
     name = args.name
-    if name in CHAIN_FIGURES:
+    if name in DRAWN:
+        import importlib
+
+        module = importlib.import_module(DRAWN[name])
+        written = module.draw(name, _inputs(args.input, name), args.out, style, params)
+    elif name in CHAIN_FIGURES:
         from preempt.figures import chains
 
         makespan = _read_json(_need(args.makespan, "--makespan", name)) if args.makespan else None
