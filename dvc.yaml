@@ -14,10 +14,12 @@ stages:
     outs:
       - data/raw
 
+  # ${dataset.raw}/${dataset.store}: conf/dataset (real: data/raw -> data/store; `-S
+  # dataset=sim`: stage collect's data/sim/raw -> data/sim/store)
   preprocess:
-    cmd: preempt preprocess --raw data/raw --out data/store
+    cmd: preempt preprocess --raw ${dataset.raw} --out ${dataset.store}
     deps:
-      - data/raw
+      - ${dataset.raw}
       - src/preempt/data/cli_preprocess.py
       - src/preempt/data/preprocess.py
       - src/preempt/data/validate.py
@@ -29,7 +31,7 @@ stages:
       - data.detector
       - data.preprocess
     outs:
-      - data/store
+      - ${dataset.store}
 
   experiment_stats:
     cmd: preempt experiment-stats --store data/store --out metrics/experiment_stats.json
@@ -62,10 +64,20 @@ stages:
       - src/preempt/train.py
       - src/preempt/training
       - src/preempt/models
+      # the downstream evaluation (the paper's rule and Eq. 1 on validation and reactive)
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/data/episodes.py
     params:
       - model
       - train
       - data.window
+      - data.sample_period_s
+      - detect
+      - stats.time_source
       - seed
     outs:
       - models
@@ -82,6 +94,49 @@ stages:
       - metrics/train_live/plots/metrics:
           cache: false
           x: step
+
+  # The training ablation (conf/ablation): one Hydra multirun of `python -m preempt.train -m`
+  # over arms (model x sampling) x seeds, the jobs in runs/ablation, the table (mean ± SD,
+  # downstream makespan included) in metrics/ablation; paired comparisons as results rows.
+  # The jobs compose conf/ (hence the conf deps); params ablation/detect are passed to them.
+  ablation:
+    cmd: preempt train-ablation --store data/store --runs runs/ablation --out metrics/ablation
+      --results metrics/results/ablation.json
+    deps:
+      - data/store
+      - src/preempt/train.py
+      - src/preempt/training
+      - src/preempt/models
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/data/episodes.py
+      - conf/ablation
+      - conf/model/paper_fcn.yaml
+      - conf/model/khanna_fcn.yaml
+      - conf/train/paper.yaml
+      - conf/hydra
+    params:
+      - ablation
+      - detect
+      - stats.time_source
+      - data.window
+      - data.sample_period_s
+    outs:
+      - runs/ablation
+      - metrics/results/ablation.json:
+          cache: false
+      - metrics/ablation/summary.csv:
+          cache: false
+      - metrics/ablation/summary.md:
+          cache: false
+    metrics:
+      - metrics/ablation/summary.json:
+          cache: false
+      - metrics/ablation/comparison.json:
+          cache: false
 
   # The makespan model: closed forms derived from the chains of Fig. 3, checked against
   # Eq. 9 / Eq. 1 as printed; the Fig. 6 sweep table around the predictor's operating
@@ -127,6 +182,7 @@ stages:
       - data.window
       - data.sample_period_s
       - stats.time_source
+      - seed
     metrics:
       - metrics/detect.json:
           cache: false
@@ -136,6 +192,77 @@ stages:
       - metrics/detect_decisions.csv:
           cache: false
       - metrics/detect_operating_point.json:
+          cache: false
+
+  # The model zoo (issue 5, "Better than the paper"): each rival trained with its budget
+  # (params zoo.budgets; the paper FCN is the train stage's export, not retrained), then
+  # every model through one protocol: the paper's rule and the rule chosen by
+  # cross-validated Eq. 1 makespan on the training experiment, both reported once on the
+  # reactive verification set; the best detector picked on training only.
+  zoo_train:
+    foreach: [khanna_fcn, gru, transformer, minirocket]
+    do:
+      cmd: preempt zoo-train ${item} --store data/store --out models_zoo/${item}
+        --metrics metrics/zoo_train/${item}.json --no-progress
+      deps:
+        - data/store
+        - conf/model/${item}.yaml
+        - src/preempt/zoo/train.py
+        - src/preempt/zoo/params.py
+        - src/preempt/train.py
+        - src/preempt/training/data.py
+        - src/preempt/training/fit.py
+        - src/preempt/training/module.py
+        - src/preempt/models
+      params:
+        - zoo.budgets.${item}
+        - train
+        - data.window
+        - seed
+      outs:
+        - models_zoo/${item}
+      metrics:
+        - metrics/zoo_train/${item}.json:
+            cache: false
+
+  zoo:
+    cmd: preempt zoo --store data/store --train-model models --zoo-dir models_zoo
+      --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json
+      --table metrics/zoo.csv --curves metrics/zoo_curves.json
+      --results metrics/results/zoo.json --no-progress
+    deps:
+      - data/store
+      - models
+      - models_zoo/khanna_fcn
+      - models_zoo/gru
+      - models_zoo/transformer
+      - models_zoo/minirocket
+      - conf/model
+      - metrics/experiment_stats.json
+      - src/preempt/zoo
+      - src/preempt/detect
+      - src/preempt/models
+      - src/preempt/training/data.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/paper.py
+    params:
+      - zoo
+      - detect
+      - train
+      - model.name
+      - data.window
+      - data.sample_period_s
+      - stats.time_source
+      - seed
+    metrics:
+      - metrics/zoo.json:
+          cache: false
+    outs:
+      - metrics/zoo.csv:
+          cache: false
+      - metrics/zoo_curves.json:
+          cache: false
+      - metrics/results/zoo.json:
           cache: false
 
   sim_calibration:
@@ -162,18 +289,97 @@ stages:
       - metrics/results/sim_calibration.json:
           cache: false
 
+  # Simulated attempts of the behaviour tree in the dataset's layout (sizes in
+  # sim.collect; the manifest data/sim/raw/collect.json lists every attempt).
+  collect:
+    cmd: preempt collect --out data/sim/raw --summary metrics/sim/collect.json --no-progress
+    deps:
+      - src/preempt/bt
+      - src/preempt/sim/collect.py
+      - src/preempt/sim/collect_command.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+    params:
+      - sim.timestep
+      - sim.lateral_sd
+      - sim.geometry
+      - sim.drive
+      - sim.sensor
+      - sim.skill
+      - sim.collect
+      - data.experiments
+    outs:
+      - data/sim/raw
+    metrics:
+      - metrics/sim/collect.json:
+          cache: false
+
+  # The paper's validation in simulation: a detector trained on collect's training
+  # attempts, then reactive and preemptive episodes live; Eq. 9 / Eq. 1 against them.
+  sim_closed_loop:
+    cmd: preempt sim-closed-loop --raw data/sim/raw --model-dir data/sim/detector
+      --out metrics/sim/closed_loop.json --episodes metrics/sim/closed_loop_episodes.csv
+      --attempts metrics/sim/closed_loop_attempts.csv
+      --results metrics/results/sim_closed_loop.json --no-progress
+    deps:
+      - data/sim/raw
+      - src/preempt/bt
+      - src/preempt/sim/closed_loop.py
+      - src/preempt/sim/closed_loop_command.py
+      - src/preempt/sim/collect.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/data/preprocess.py
+      - src/preempt/training
+      - src/preempt/models
+      - src/preempt/detect/online.py
+      - src/preempt/detect/incremental.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/stage.py
+      - src/preempt/makespan/formulas.py
+    params:
+      - sim
+      - model
+      - train
+      - detect
+      - data.window
+      - data.contact
+      - data.experiments
+      - seed
+    outs:
+      - data/sim/detector
+      - metrics/sim/closed_loop_episodes.csv:
+          cache: false
+      - metrics/sim/closed_loop_attempts.csv:
+          cache: false
+      - metrics/results/sim_closed_loop.json:
+          cache: false
+    metrics:
+      - metrics/sim/closed_loop.json:
+          cache: false
+
   report:
     cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
-      metrics/results/train.json metrics/results/detect.json
-      metrics/results/sim_calibration.json
+      metrics/results/train.json metrics/results/ablation.json metrics/results/detect.json
+      metrics/results/zoo.json metrics/results/sim_calibration.json
+      metrics/results/sim_closed_loop.json
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
       - metrics/results/experiment_stats.json
       - metrics/results/makespan.json
       - metrics/results/train.json
+      - metrics/results/ablation.json
       - metrics/results/detect.json
+      - metrics/results/zoo.json
       - metrics/results/sim_calibration.json
+      - metrics/results/sim_closed_loop.json
       - src/preempt/report.py
       - src/preempt/results.py
     metrics:
@@ -419,4 +625,253 @@ stages:
       - paper_figures/fig_adoption_decision.png:
           cache: false
       - paper_figures/fig_adoption_decision.pdf:
+          cache: false
+
+  # Figures engineer (#6): simulator renders, our detector's Fig. 5A-C, training curves.
+  fig1_sequence:
+    cmd: preempt figure fig1_sequence --out paper_figures/fig1_sequence
+    deps:
+      - src/preempt/figures/sequence.py
+      - src/preempt/sim/render.py
+      - src/preempt/sim/attempt.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/sim/config.py
+      - src/preempt/bt/robot.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - sim
+      - seed
+    outs:
+      - paper_figures/fig1_sequence.png:
+          cache: false
+      - paper_figures/fig1_sequence.pdf:
+          cache: false
+
+  fig4a_setup:
+    cmd: preempt figure fig4a_setup --out paper_figures/fig4a_setup
+    deps:
+      - src/preempt/figures/setup.py
+      - src/preempt/figures/sequence.py
+      - src/preempt/sim/render.py
+      - src/preempt/sim/attempt.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/sim/config.py
+      - src/preempt/bt/robot.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - sim
+      - seed
+    outs:
+      - paper_figures/fig4a_setup.png:
+          cache: false
+      - paper_figures/fig4a_setup.pdf:
+          cache: false
+
+  fig5a_unclassified:
+    cmd: preempt figure fig5a_unclassified --out paper_figures/fig5a_unclassified
+      --input store=data/store --input model=models/model.pt
+      --input decisions=metrics/detect_decisions.csv
+    deps:
+      - data/store
+      - models
+      - metrics/detect_decisions.csv
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/models
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - detect
+      - data.window
+      - data.sample_period_s
+      - stats.time_source
+    outs:
+      - paper_figures/fig5a_unclassified.png:
+          cache: false
+      - paper_figures/fig5a_unclassified.pdf:
+          cache: false
+
+  fig5b_true_negative:
+    cmd: preempt figure fig5b_true_negative --out paper_figures/fig5b_true_negative
+      --input store=data/store --input model=models/model.pt
+      --input decisions=metrics/detect_decisions.csv
+    deps:
+      - data/store
+      - models
+      - metrics/detect_decisions.csv
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/models
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - detect
+      - data.window
+      - data.sample_period_s
+      - stats.time_source
+    outs:
+      - paper_figures/fig5b_true_negative.png:
+          cache: false
+      - paper_figures/fig5b_true_negative.pdf:
+          cache: false
+
+  fig5c_false_positive:
+    cmd: preempt figure fig5c_false_positive --out paper_figures/fig5c_false_positive
+      --input store=data/store --input model=models/model.pt
+      --input decisions=metrics/detect_decisions.csv
+    deps:
+      - data/store
+      - models
+      - metrics/detect_decisions.csv
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/models
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - detect
+      - data.window
+      - data.sample_period_s
+      - stats.time_source
+    outs:
+      - paper_figures/fig5c_false_positive.png:
+          cache: false
+      - paper_figures/fig5c_false_positive.pdf:
+          cache: false
+
+  fig_training_curves:
+    cmd: preempt figure fig_training_curves --out paper_figures/fig_training_curves
+      --input plots=metrics/train_live/plots/metrics --input train=metrics/train.json
+    deps:
+      - metrics/train_live/plots/metrics
+      - metrics/train.json
+      - src/preempt/figures/training_curves.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - train.monitor
+    outs:
+      - paper_figures/fig_training_curves.png:
+          cache: false
+      - paper_figures/fig_training_curves.pdf:
+          cache: false
+
+  # Predicted against measured makespans (Eq. 9, Eq. 1 with our and the authors' detector,
+  # the counterfactual replay, the oracle) with bootstrap intervals and the paper's 3 % band.
+  fig_model_vs_experiment:
+    cmd: preempt figure fig_model_vs_experiment --out paper_figures/fig_model_vs_experiment
+      --input detect=metrics/detect.json
+    deps:
+      - metrics/detect.json
+      - src/preempt/figures/model_vs_experiment.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_model_vs_experiment.png:
+          cache: false
+      - paper_figures/fig_model_vs_experiment.pdf:
+          cache: false
+
+  fig_sim_calibration:
+    cmd: preempt figure fig_sim_calibration --out paper_figures/fig_sim_calibration
+      --input calibration=metrics/sim/calibration.json --input table=metrics/sim/calibration.csv
+    deps:
+      - metrics/sim/calibration.json
+      - metrics/sim/calibration.csv
+      - src/preempt/figures/sim_calibration.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - sim.lateral_sd
+    outs:
+      - paper_figures/fig_sim_calibration.png:
+          cache: false
+      - paper_figures/fig_sim_calibration.pdf:
+          cache: false
+
+  fig_sim_closed_loop:
+    cmd: preempt figure fig_sim_closed_loop --out paper_figures/fig_sim_closed_loop
+      --input episodes=metrics/sim/closed_loop_episodes.csv
+      --input attempts=metrics/sim/closed_loop_attempts.csv
+      --input metrics=metrics/sim/closed_loop.json
+    deps:
+      - metrics/sim/closed_loop_episodes.csv
+      - metrics/sim/closed_loop_attempts.csv
+      - metrics/sim/closed_loop.json
+      - src/preempt/figures/sim_closed_loop.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+      - detect.threshold
+    outs:
+      - paper_figures/fig_sim_closed_loop.png:
+          cache: false
+      - paper_figures/fig_sim_closed_loop.pdf:
+          cache: false
+
+  # Beyond the paper: the training ablation (stage ablation), mean ± SD over seeds per arm.
+  fig_ablation:
+    cmd: preempt figure fig_ablation --out paper_figures/fig_ablation
+      --input summary=metrics/ablation/summary.json
+    deps:
+      - metrics/ablation/summary.json
+      - src/preempt/figures/ablation.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_ablation.png:
+          cache: false
+      - paper_figures/fig_ablation.pdf:
+          cache: false
+
+  # Beyond the paper: predicted makespan against the decision threshold (stage zoo's
+  # curves), between the reactive and oracle bounds of stage detect, with the authors'
+  # measured detector, ours at 0.90, ours optimised and the best of the zoo.
+  fig_threshold:
+    cmd: preempt figure fig_threshold --out paper_figures/fig_threshold
+      --input curves=metrics/zoo_curves.json --input stats=metrics/experiment_stats.json
+      --input detect=metrics/detect.json
+    deps:
+      - metrics/zoo_curves.json
+      - metrics/experiment_stats.json
+      - metrics/detect.json
+      - src/preempt/figures/threshold.py
+      - src/preempt/figures/command.py
+      - src/preempt/figures/style.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_threshold.png:
+          cache: false
+      - paper_figures/fig_threshold.pdf:
           cache: false

@@ -69,6 +69,9 @@ train:
   early_stopping_patience: null
   resume: true
   deterministic: true
+  downstream:
+    validation: true
+    test: true
   threads: null
   trainer:
     max_epochs: 250
@@ -90,6 +93,62 @@ detect:
   experiment: reactive
   in_sample_experiment: training
   recorded_experiment: preemptive
+  replay:
+    episodes: 10000
+    replicates: 2000
+    confidence: 0.95
+zoo:
+  name: default
+  models:
+  - paper_fcn
+  - khanna_fcn
+  - gru
+  - transformer
+  - minirocket
+  from_train_stage: paper_fcn
+  budgets:
+    khanna_fcn:
+      train:
+        trainer:
+          max_epochs: 60
+    gru:
+      model:
+        train_stride: 50
+        val_stride: 50
+        max_epochs: 4
+    transformer:
+      model:
+        train_stride: 25
+        val_stride: 25
+        max_epochs: 10
+    minirocket:
+      model:
+        train_stride: 50
+        val_stride: 25
+  selection:
+    thresholds:
+      start: 0.5
+      stop: 0.99
+      step: 0.01
+      extra:
+      - 0.9925
+      - 0.995
+      - 0.9975
+      - 0.999
+      - 0.9995
+    start_offsets:
+    - 0
+    - 50
+    - 100
+    - 150
+    - 200
+    - 250
+    - 300
+    - 400
+    - 500
+    folds: 5
+    seed: 0
+  max_attempts: null
 makespan:
   step_s: 1.0
   seed: 0
@@ -122,7 +181,7 @@ sim:
     bearing_diameter: 0.036
     bearing_height: 0.012
     clearance: 0.0001
-    chamfer: 0.00035
+    chamfer: 0.0002
     hole_depth: 0.008
     ring_outer_radius: 0.032
     plate_size: 0.12
@@ -167,16 +226,17 @@ sim:
   skill:
     approach_height: 0.02
     approach_speed: 0.05
-    descend_speed: 0.005
-    contact_force: 5.0
-    overshoot: 0.002
+    descend_speed: 0.0022
+    contact_force: 10.0
+    overshoot: 0.003
     twist_deg: 15.0
-    twist_speed: 0.5235987755982988
+    twist_speed: 0.03490658503988659
     lift: 0.001
-    lift_speed: 0.005
-    push_speed: 0.005
+    lift_speed: 0.001
+    push_speed: 0.002
     at_z_tolerance: 0.0005
     iterations: 6
+    timeout_s: 120.0
   calibration:
     noise_levels_mm:
     - 0.0
@@ -187,8 +247,16 @@ sim:
     attempts: 60
     workers: 2
   collect:
-    training_attempts: 250
-    reactive_episodes: 120
+    training_attempts: 150
+    reactive_episodes: 30
+    workers: 2
+    seed: 0
+  closed_loop:
+    max_epochs: 60
+    reactive_episodes: 40
+    preemptive_episodes: 40
+    workers: 2
+    seed: 1
 figures:
   dpi: 200
   formats:
@@ -212,4 +280,41 @@ figures:
     preempted: '#56B4E9'
   timeline_min_attempts: 3
   histogram_bin_s: 20
+dataset:
+  name: real
+  raw: data/raw
+  store: data/store
+  experiments:
+  - training
+  - reactive
+  - preemptive
+ablation:
+  name: default
+  arms:
+  - paper_stream
+  - paper_windows
+  - khanna_stream
+  seeds:
+  - 0
+  - 1
+  - 2
+  compare:
+  - id: sampling
+    baseline: paper_stream
+    alternative: paper_windows
+  - id: model
+    baseline: paper_stream
+    alternative: khanna_stream
+  n_jobs: 1
+  threads: 2
+  max_attempts: 80
+  val_fraction: 0.25
+  stream:
+    max_epochs: 80
+    patience: 25
+    val_check_interval: 1.0
+  windows:
+    max_epochs: 14
+    patience: 16
+    val_check_interval: 0.25
 seed: 0

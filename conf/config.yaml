@@ -8,9 +8,12 @@ defaults:
   - model: paper_fcn
   - train: paper
   - detect: paper
+  - zoo: default
   - makespan: paper
   - sim: default
   - figures: default
+  - dataset: real
+  - ablation: default
   - _self_
 
 seed: 0

@@ -1,8 +1,8 @@
 """The whole pipeline on the real data (from the mirror), CI-sized, in a throw-away copy.
 
 The acceptance test of the project: `dvc repro` runs every stage from fetch to the last
-figure with a small training configuration (`train=ci`, fewer simulated calibration
-attempts); every figure exists and is not blank; every results row has a reproduced
+figure with a small training configuration (`train=ci`, `ablation=ci`, `zoo=ci`, a
+few simulated attempts); every figure exists and is not blank; every results row has a reproduced
 value; afterwards `dvc status` is clean and a second `dvc repro` runs nothing. Skipped
 without the mirror; CI has it.
 """
@@ -21,7 +21,17 @@ from pipeline_copy import copy_project, run_dvc
 pytestmark = [pytest.mark.realdata, pytest.mark.slow]
 
 #: CI-sized overrides of conf/ (the default is the paper's full configuration)
-CI_OVERRIDES = ["train=ci", "sim.calibration.attempts=8"]
+CI_OVERRIDES = [
+    "train=ci",
+    "ablation=ci",
+    "zoo=ci",
+    "sim.calibration.attempts=4",
+    "sim.collect.training_attempts=8",
+    "sim.collect.reactive_episodes=1",
+    "sim.closed_loop.max_epochs=1",
+    "sim.closed_loop.reactive_episodes=2",
+    "sim.closed_loop.preemptive_episodes=2",
+]
 
 
 @pytest.fixture(scope="module")
@@ -50,7 +60,31 @@ def _figure_pngs(repo: Path) -> list[Path]:
 
 def test_every_figure_exists_and_is_not_blank(repro: Path) -> None:
     pngs = _figure_pngs(repro)
-    assert len(pngs) >= 10
+    names = {png.stem for png in pngs}
+    assert {
+        "fig1_sequence",
+        "fig2a_mdp_reactive",
+        "fig2b_mdp_preemptive",
+        "fig2c_timeline",
+        "fig2d_timing_confusion",
+        "fig3a_mjp_reactive",
+        "fig3b_mjp_preemptive",
+        "fig4a_setup",
+        "fig4b_network",
+        "fig4c_behavior_tree",
+        "fig5a_unclassified",
+        "fig5b_true_negative",
+        "fig5c_false_positive",
+        "fig5d_makespan_histogram",
+        "fig6_sweep",
+        "fig_training_curves",
+        "fig_ablation",
+        "fig_threshold",
+        "fig_model_vs_experiment",
+        "fig_adoption_decision",
+        "fig_sim_calibration",
+        "fig_sim_closed_loop",
+    } <= names, names
     for png in pngs:
         assert png.exists(), png
         pixels = np.asarray(Image.open(png).convert("L"), dtype=float)
@@ -90,6 +124,20 @@ def test_every_row_reproduced(repro: Path) -> None:
         "eq1_error_pct",
         "authors_detector_mtn_s",
         "detector_agreement_pct",
+        "reactive_episodes",
+        "preemptive_episodes",
+        "abstract_reactive_makespan_s",
+        "abstract_preemptive_makespan_s",
+        "sample_period_ms",
+        "replay_makespan_mean_s",
+        "oracle_makespan_s",
+        "eq1_authors_detector_s",
+        "best_detector",
+        "best_eq1_predicted_preemptive_s",
+        "optimised_threshold",
+        "eq1_optimised_preemptive_s",
+        "ablation_sampling_makespan_diff_s",
+        "ablation_model_makespan_diff_s",
     } <= ids
     # MTP (MTN) is undefined for a detector that never says Pos (Neg), as the barely
     # trained CI-sized one may; any other missing value is a failure.

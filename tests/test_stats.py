@@ -116,9 +116,22 @@ def test_alternatives_cover_every_convention_and_fragment_rows() -> None:
         "preemptive_makespan_mean_s",
         "preemptive_makespan_sd_s",
         "makespan_savings_pct",
+        "reactive_episodes",
+        "preemptive_episodes",
+        "abstract_reactive_makespan_s",
+        "abstract_preemptive_makespan_s",
+        "sample_period_ms",
         "kruskal_wallis_p",
     ]
     assert all(r.reproduced is not None for r in stats.fragment(out).rows)
+
+
+def test_sample_period_is_measured_from_timestamps() -> None:
+    out = _compute()
+    period = out["sample_period_measured_ms"]
+    assert period["min"] <= period["median"] <= period["max"]
+    row = next(r for r in stats.fragment(out).rows if r.id == "sample_period_ms")
+    assert row.reproduced == period["median"] and row.paper == 20.0
 
 
 def test_same_seed_same_intervals() -> None:

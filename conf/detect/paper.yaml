@@ -16,3 +16,10 @@ start_offset_samples: 0
 experiment: reactive
 in_sample_experiment: training
 recorded_experiment: preemptive
+# counterfactual replay and bootstrap intervals (preempt.detect.replay / bounds; seed: `seed`)
+replay:
+  # Monte Carlo episodes per bootstrap replicate
+  episodes: 10000
+  # bootstrap replicates (resampled episodes) for every interval
+  replicates: 2000
+  confidence: 0.95

@@ -6,6 +6,9 @@ standardize: true
 train_stride: 25
 val_stride: 25
 max_epochs: 20       # caps train.trainer.max_epochs: a CPU budget, not a tuned value
+# offline evaluation scores every 25th window (0.5 s) and holds it: ~1,000 windows/s here,
+# so every 20 ms step of the 436k reactive windows would take ~7 min (NOTES: model zoo)
+decision_period: 25
 net:
   _target_: preempt.models.recurrent.GRUClassifier
   in_channels: 6

@@ -4,6 +4,8 @@ standardize: true
 train_stride: 25
 val_stride: 25
 max_epochs: 20       # caps train.trainer.max_epochs: a CPU budget, not a tuned value
+# offline evaluation scores every 5th window (0.1 s) and holds it (~5,000 windows/s here)
+decision_period: 5
 net:
   _target_: preempt.models.transformer.PatchTransformer
   in_channels: 6

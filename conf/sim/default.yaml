@@ -7,7 +7,7 @@ geometry:
   bearing_diameter: 0.036
   bearing_height: 0.012
   clearance: 0.0001         # radial gap, bearing to hole wall
-  chamfer: 0.00035          # 45 deg, calibrated: about half fail at 0.875 mm (NOTES.md)
+  chamfer: 0.0002           # 45 deg, calibrated: about half fail at 0.875 mm (NOTES.md)
   hole_depth: 0.008
   ring_outer_radius: 0.032
   plate_size: 0.12
@@ -32,23 +32,32 @@ sensor:
   noise_sd: [0.26, 0.47, 0.62, 0.027, 0.024, 0.013]
   bias_sd: [0.27, 0.48, 0.65, 0.028, 0.028, 0.012]
   quantum: [0.1, 0.1, 0.1, 0.001, 0.001, 0.001]
-skill:                      # the scripted attempt; mirrors preempt.bt.tree.TwistInsertParams
-  approach_height: 0.02
+skill:                      # the twist insert (scripted attempt and the tree); tuned to the
+  approach_height: 0.02     # real timing and force (NOTES.md "Simulator")
   approach_speed: 0.05
-  descend_speed: 0.005
-  contact_force: 5.0
-  overshoot: 0.002
+  descend_speed: 0.0022     # first contact ~6.5 s after the start (real 6.5 s)
+  contact_force: 10.0       # F_z median ~-9.4 N in contact (real -8.8 N)
+  overshoot: 0.003
   twist_deg: 15.0
-  twist_speed: 0.5235987755982988
+  twist_speed: 0.03490658503988659   # 2 deg/s: an iteration ~10.3 s, a failure ~68 s
   lift: 0.001
-  lift_speed: 0.005
-  push_speed: 0.005
+  lift_speed: 0.001
+  push_speed: 0.002
   at_z_tolerance: 0.0005
   iterations: 6
+  timeout_s: 120.0
 calibration:
   noise_levels_mm: [0.0, 0.5, 0.875, 1.25, 1.75]
   attempts: 60
   workers: 2
-collect:                    # preempt collect: the paper's experiment sizes
-  training_attempts: 250
-  reactive_episodes: 120
+collect:                    # stage collect (the paper: 250 attempts, 120 episodes; see NOTES.md)
+  training_attempts: 150
+  reactive_episodes: 30
+  workers: 2
+  seed: 0
+closed_loop:                # stage sim_closed_loop: detector trained on collect's training data
+  max_epochs: 60            # caps train.trainer.max_epochs (the paper's 250 for 250 attempts)
+  reactive_episodes: 40
+  preemptive_episodes: 40
+  workers: 2
+  seed: 1                   # episodes' noise: independent of the training data's (seed 0)

@@ -26,11 +26,15 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
     "train": ("preempt.train", "stage: train the FCN failure predictor; export the detector"),
     "train-aggregate": ("preempt.training.aggregate", "tabulate a training sweep: mean ± SD"),
+    "train-ablation": ("preempt.training.ablation", "stage: the training ablation grid + table"),
     "detect": ("preempt.detect.stage", "stage: early failure detection; Eq. 1 from its confusion"),
+    "zoo-train": ("preempt.zoo.train", "stage: train one zoo model with its budget; export it"),
+    "zoo": ("preempt.zoo.stage", "stage: every zoo model, paper and CV-selected rules; the best"),
     "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
     "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
     "sim-calibrate": ("preempt.sim.command", "stage: simulated success rate vs pose noise"),
     "collect": ("preempt.sim.collect_command", "simulate BT attempts into dataset-style CSVs"),
+    "sim-closed-loop": ("preempt.sim.closed_loop_command", "stage: sim detector, both policies"),
     "figure": ("preempt.figures.command", "stage: draw one paper figure (PNG + PDF)"),
 }
 

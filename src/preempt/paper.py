@@ -21,7 +21,11 @@ PRINTED: dict[str, tuple[float, str]] = {
     "abstract_preemptive_makespan_s": (81.0, "Abstract: ... to 81 s"),
     "episodes_per_experiment": (120.0, "Results and Methods: N = 120 episodes"),
     "mtn_s": (36.26, "Introduction: negative classifications add MTN (36.26 s)"),
-    "fcn_parameters": (63992.0, "the authors' released implementation: 63,992 parameters"),
+    "fcn_parameters": (
+        63992.0,
+        "not printed in the paper: the authors' released implementation, 63,992 parameters",
+    ),
+    "sample_period_ms": (20.0, "Methods, early failure identification: dt = 20 ms (50 Hz)"),
 }
 
 

@@ -169,6 +169,14 @@ def compute(
         episodes["preemptive"]["makespan_s"].to_numpy(float),
     )
     out["alternatives"] = alternatives(by_exp, sample_period_s)
+    # The logged sample period, from the timestamps: the paper's 20 ms is nominal.
+    period = attempts["duration_s"] / (attempts["n_samples"] - 1)
+    out["sample_period_measured_ms"] = {
+        "median": float(1e3 * period.median()),
+        "mean": float(1e3 * period.mean()),
+        "min": float(1e3 * period.min()),
+        "max": float(1e3 * period.max()),
+    }
     return out
 
 
@@ -356,6 +364,45 @@ def fragment(out: dict[str, Any]) -> Fragment:
                 if out["savings_ci_pct"][0] < 0 < out["savings_ci_pct"][1]
                 else ""
             ),
+        ),
+        *(
+            Row(
+                f"{key}_episodes",
+                f"{key} episodes (one success each)",
+                printed("episodes_per_experiment"),
+                out[key]["episodes"],
+                "count",
+                f"{out[key]['attempts']} attempts in {out[key]['episodes']} episodes",
+            )
+            for key in ("reactive", "preemptive")
+        ),
+        Row(
+            "abstract_reactive_makespan_s",
+            "reactive mean makespan as the abstract gives it",
+            printed("abstract_reactive_makespan_s"),
+            r["makespan_mean_s"],
+            "s",
+            "the abstract rounds the results section's 101.6 s down",
+        ),
+        Row(
+            "abstract_preemptive_makespan_s",
+            "preemptive mean makespan as the abstract gives it",
+            printed("abstract_preemptive_makespan_s"),
+            p["makespan_mean_s"],
+            "s",
+            abstract_note.removeprefix("; "),
+        ),
+        Row(
+            "sample_period_ms",
+            "F/T sample period (median over attempts)",
+            printed("sample_period_ms"),
+            out["sample_period_measured_ms"]["median"],
+            "ms",
+            "duration / (samples - 1) from the timestamps: mean "
+            f"{out['sample_period_measured_ms']['mean']:.2f} ms, range "
+            f"{out['sample_period_measured_ms']['min']:.2f}-"
+            f"{out['sample_period_measured_ms']['max']:.2f} ms; attempt times use "
+            "the nominal 20 ms (stats.time_source: samples)",
         ),
         Row(
             "kruskal_wallis_p",

@@ -2,8 +2,10 @@
 `training` experiment and export the detector.
 
 Writes OUT/model.pt (weights + model config; torch.load(weights_only=True)), OUT/detector.onnx
-(raw F/T windows (N, 6, 350) -> [P(success), P(failure)]), the metrics JSON, the results
-row `fcn_parameters`, and DVCLive curves. Lightning's checkpoints (best and last) live in
+(raw F/T windows (N, 6, 350) -> [P(success), P(failure)]), the metrics JSON (with the
+downstream numbers of `preempt.training.downstream`: the paper's rule and Eq. 1 on the
+validation attempts, and on the held-out reactive test set), the results row
+`fcn_parameters`, and DVCLive curves. Lightning's checkpoints (best and last) live in
 --work-dir; an interrupted run resumes from last.ckpt when rerun.
 
 Grids use the Hydra app of this module:
@@ -93,17 +95,28 @@ def run_one(
 
     store = Store.load(store_dir)
     metrics, trained = fit(params, store, work_dir, live_dir=live_dir, progress=progress)
-    if out_dir is not None and isinstance(getattr(trained, "model", None), torch.nn.Module):
+    is_torch = isinstance(getattr(trained, "model", None), torch.nn.Module)
+    if is_torch:  # the paper's rule and Eq. 1 on the validation (and test) attempts
+        from preempt.training import downstream
+
+        metrics.update(downstream.evaluate(params, store, trained, trained.val_attempt_ids))
+    if out_dir is not None and is_torch:
         with io.atomic_dir(out_dir) as tmp:
             export(trained, params, tmp)
         metrics["exported"] = [str(out_dir / n) for n in ("model.pt", "detector.onnx")]
+    elif out_dir is not None and hasattr(trained, "save"):  # MiniRocket: arrays, no pickle
+        from preempt.models.rocket import export_stage_outputs
+
+        paths = export_stage_outputs(trained, params, metrics, out_dir, work_dir, live_dir)
+        metrics["exported"] = [str(p) for p in paths]
     io.write_json(metrics_path, metrics)
     log.info(
-        "%s seed %s: val window AUC %s, attempt AUC %s -> %s",
+        "%s seed %s: val window AUC %s, attempt AUC %s, Eq. 1 makespan %s s -> %s",
         metrics["model"],
         metrics["seed"],
         metrics.get("val_window_auc"),
         metrics.get("val_attempt_auc"),
+        metrics.get("val_eq1_preemptive_s"),
         metrics_path,
     )
     return metrics

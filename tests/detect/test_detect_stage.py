@@ -140,6 +140,15 @@ def test_stage_end_to_end(
         assert eq1["error_pct"] == pytest.approx(100 * (eq1["derived_step1_s"] - 50.0) / 50.0)
         assert rows["eq1_predicted_preemptive_s"].reproduced == eq1["derived_step1_s"]
 
+    b = metrics["bounds"]
+    assert b["oracle_s"] <= b["reactive_s"]
+    assert b["reactive_s"] == pytest.approx(
+        metrics["model_vs_experiment"]["eq9"]["derived_step0_s"]["value"]
+    )
+    assert rows["replay_makespan_mean_s"].reproduced == b["ours_paper_rule_s"]
+    assert rows["oracle_makespan_s"].reproduced == b["oracle_s"]
+    assert "eq1_authors_detector_s" in rows
+
     # the operating point the makespan stage reads: MTN and the conditional rates
     op = json.loads(op_path.read_text())
     assert op == metrics["operating_point"] and op["mtn_s"] == pytest.approx(held["mtn_s"])

@@ -12,6 +12,7 @@ import pytest
 import yaml
 
 from preempt.figures import behavior_tree, histogram, sweep, timeline
+from preempt.figures.command import DRAWN
 from preempt.figures.episodes import Conventions, policy_episodes
 from preempt.figures.style import FigureInputError, Style
 from preempt.paths import PROJECT_ROOT
@@ -154,6 +155,14 @@ def test_dvc_figure_stages_depend_on_what_they_read() -> None:
                 assert words[words.index(flag) + 1] in deps, (name, flag)
         outs = [next(iter(o)) for o in st["outs"]]
         assert f"paper_figures/{name}.png" in outs
+        if name in DRAWN:  # `--input KEY=PATH` figures: each PATH is a dependency
+            for i, word in enumerate(words[:-1]):
+                if word == "--input":
+                    path = words[i + 1].partition("=")[2]  # it, or a folder holding it
+                    assert any(path == d or path.startswith(f"{d}/") for d in deps), (name, path)
+            module_path = "src/" + DRAWN[name].replace(".", "/") + ".py"
+            assert module_path in deps, (name, module_path)
+            continue
         module = {
             "fig2a": "chains",
             "fig2b": "chains",

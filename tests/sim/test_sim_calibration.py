@@ -15,6 +15,19 @@ from preempt.sim.calibrate import CALIBRATION_COLUMNS, run_attempts, summarise, 
 from preempt.sim.config import CalibrationConfig, SimConfig
 
 CFG = SimConfig()
+#: the pre-tuning (faster) speeds: 6-13 s attempts, for tests of the machinery
+FAST = replace(
+    CFG,
+    skill=replace(
+        CFG.skill,
+        descend_speed=0.005,
+        contact_force=5.0,
+        overshoot=0.002,
+        twist_speed=0.5235987755982988,
+        lift_speed=0.005,
+        push_speed=0.005,
+    ),
+)
 
 
 def test_params_yaml_matches_the_defaults() -> None:
@@ -33,8 +46,8 @@ def test_unknown_or_bad_keys_are_named() -> None:
 
 def test_attempts_do_not_depend_on_the_worker_count() -> None:
     tasks = [(0.875, i, 0.0004 * i, -0.0003 * i, 100 + i) for i in range(4)]
-    one = run_attempts(CFG, tasks, workers=1)
-    two = run_attempts(CFG, tasks, workers=2)
+    one = run_attempts(FAST, tasks, workers=1)
+    two = run_attempts(FAST, tasks, workers=2)
     assert one == two
     assert [r["attempt"] for r in one] == [0, 1, 2, 3]
 
@@ -118,7 +131,7 @@ def test_collect_writes_valid_reproducible_dataset_csvs(tmp_path: Path) -> None:
 
     runs = []
     for name in ("a", "b"):
-        done = collect_training(CFG, tmp_path / name, 3, seed=5)
+        done = collect_training(FAST, tmp_path / name, 3, seed=5)
         files = sorted((tmp_path / name / "Twist-Training").glob("*.csv"))
         runs.append([f.read_bytes() for f in files])
         assert len(files) == 3
@@ -140,6 +153,8 @@ def test_cli_stages_end_to_end(tmp_path: Path) -> None:
 
     params = load_params()
     params["sim"]["calibration"] = {"noise_levels_mm": [0.875], "attempts": 2, "workers": 1}
+    params["sim"]["skill"].update({k: getattr(FAST.skill, k) for k in params["sim"]["skill"]})
+    params["sim"]["collect"]["workers"] = 1
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(params))
     results = tmp_path / "fragment.json"
@@ -152,7 +167,25 @@ def test_cli_stages_end_to_end(tmp_path: Path) -> None:
     out = tmp_path / "collected"
     argv = ["collect", "--out", str(out), "--params", str(path), "--attempts", "2"]
     assert main([*argv, "--reactive-episodes", "1"]) == 0
-    summary = json.loads((out / "collect.json").read_text())
+    summary = json.loads((out / "collect.json").read_text())["summary"]
     assert summary["training"]["attempts"] == 2
     assert summary["reactive"]["episodes"] == 1
     assert len(list((out / "Twist-Reactive-Verification").glob("*.csv"))) >= 1
+
+
+def test_calibration_figure_draws(tmp_path: Path) -> None:
+    import pandas as pd
+
+    from preempt.figures.sim_calibration import make
+    from preempt.figures.style import Style
+
+    rng = np.random.default_rng(1)
+    rows = []
+    for level in (0.5, 0.875, 1.5):
+        for i, (ox, oy) in enumerate(rng.normal(0.0, level, (40, 2))):
+            r = float(np.hypot(ox, oy))
+            values = (level, i, ox, oy, r, int(r < 1.0), 1, 5.0)
+            rows.append(dict(zip(CALIBRATION_COLUMNS, values, strict=True)))
+    summary = summarise(rows, CFG)
+    written = make(summary, pd.DataFrame(rows), tmp_path / "cal", Style(), 0.436, 0.875)
+    assert written["png"].stat().st_size > 10_000 and written["pdf"].exists()

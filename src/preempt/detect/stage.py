@@ -7,7 +7,11 @@ times MTS, MTF, MTN, MTP; the same on the training set, marked in-sample; the au
 recorded detector reconstructed on the `preemptive` experiment, and how often ours
 agrees with it on the same F/T streams; and Eq. 1's preemptive makespan predicted from
 our confusion matrix and times, against the preemptive makespan measured by stage
-experiment_stats. Without --model only the authors' detector is reconstructed.
+experiment_stats. Then the model against the experiment (`preempt.detect.bounds`,
+`preempt.detect.replay`): the counterfactual replay of the reactive episodes under our
+detector, the reactive and oracle bounds (key `bounds`), Eq. 1 with the authors'
+detector's statistics, and bootstrap intervals of every prediction (key
+`model_vs_experiment`). Without --model only the authors' detector is reconstructed.
 """
 
 from __future__ import annotations
@@ -65,6 +69,23 @@ def _measured_preemptive(path: Path) -> float | None:
             f"{path}: expected preemptive.makespan_mean_s (stage experiment_stats): {err}"
         ) from err
     return float(value)
+
+
+def _measured(path: Path) -> dict[str, Any]:
+    """experiment_stats' measured means and bootstrap intervals, as far as present."""
+    if not path.is_file():
+        return {}
+    stats = json.loads(path.read_text())
+    out: dict[str, Any] = {}
+    for exp in ("reactive", "preemptive"):
+        block = stats.get(exp) or {}
+        if "makespan_mean_s" in block:
+            out[f"{exp}_s"] = float(block["makespan_mean_s"])
+        if "makespan_mean_ci_s" in block:
+            out[f"{exp}_ci_s"] = [float(x) for x in block["makespan_mean_ci_s"]]
+    if "conventions" in stats:
+        out["conventions"] = stats["conventions"]
+    return out
 
 
 def eq1_prediction(conf: Any) -> dict[str, float | None]:
@@ -128,8 +149,13 @@ def evaluate(
     scorer: Any | None,
     measured_preemptive_s: float | None,
     progress: bool = False,
+    measured: dict[str, Any] | None = None,
 ) -> tuple[dict[str, Any], Any, Any]:
-    """All of the stage's numbers: (metrics, decisions table, results fragment)."""
+    """All of the stage's numbers: (metrics, decisions table, results fragment).
+
+    `measured`: experiment_stats' means and intervals (`_measured`), for the comparison
+    of every prediction with the experiment (`preempt.detect.bounds`).
+    """
     import pandas as pd
 
     from preempt import config
@@ -163,7 +189,7 @@ def evaluate(
     metrics["authors_detector"] = {"experiment": recorded_exp, **summary(rec)}
     tables.append(rec.assign(source="authors", set=recorded_exp, in_sample=False))
 
-    conf = None
+    conf = held = None
     if scorer is not None:
         for name, exp, inside in (("held_out", experiment, False), ("in_sample", in_sample, True)):
             frame = decide(store, store.ids(exp), scorer, rule, time_source, dt, progress=progress)
@@ -171,7 +197,7 @@ def evaluate(
             metrics[name] = {"experiment": exp, "in_sample": inside, **c.as_dict()}
             tables.append(frame.assign(source="ours", set=exp, in_sample=inside))
             if not inside:
-                conf = c
+                conf, held = c, frame
         ours = decide(store, rec_ids, scorer, rule, time_source, dt, progress=progress)
         starts = aligned_starts(rec, rule.window)
         aligned = decide(store, rec_ids, scorer, rule, time_source, dt, starts, progress)
@@ -199,8 +225,51 @@ def evaluate(
             "error_pct": err,
             "printed_error_pct": printed_err,
         }
+        from preempt.detect.replay import InfiniteMakespanError
+
+        try:
+            versus = _model_vs_experiment(params, store, held, rec, rule, measured or {})
+        except InfiniteMakespanError as err:  # every success cut: no replayed episode ends
+            log.warning("no replay, bounds or intervals: %s", err)
+        else:
+            metrics["bounds"] = versus.pop("bounds")
+            metrics["model_vs_experiment"] = versus
     decisions = pd.concat(tables, ignore_index=True)
     return metrics, decisions, results_fragment(metrics, conf)
+
+
+def _model_vs_experiment(
+    params: dict[str, Any],
+    store: Any,
+    held: Any,
+    recorded: Any,
+    rule: Any,
+    measured: dict[str, Any],
+) -> dict[str, Any]:
+    """Replay, bounds, Eq. 1 with the authors' statistics, intervals (`detect.bounds`)."""
+    from preempt import config
+    from preempt.data.episodes import group_episodes
+    from preempt.detect import bounds, replay
+    from preempt.detect.confusion import sample_times
+
+    det = config.section(params, "detect")
+    time_source = str(config.section(params, "stats", "time_source"))
+    dt = float(config.section(params, "data", "sample_period_s"))
+    cfg = {"episodes": 10000, "replicates": 2000, "confidence": 0.95, **det.get("replay", {})}
+
+    def episodes_of(exp: str) -> Any:
+        return group_episodes(store.select(exp), time_source, dt).attempt_episode
+
+    ids = held["attempt_id"].to_numpy()
+    end = bounds.first_window_end_index(
+        held["start_index"].to_numpy(), held["n_samples"].to_numpy(), rule.window
+    )
+    held = held.assign(first_window_end_s=sample_times(store, ids, end, time_source, dt))
+    held = replay.order_by_episode(held, episodes_of(str(det.get("experiment", "reactive"))))
+    recorded = replay.order_by_episode(
+        recorded, episodes_of(str(det.get("recorded_experiment", "preemptive")))
+    )
+    return bounds.model_vs_experiment(held, recorded, measured, cfg, int(params["seed"]))
 
 
 def results_fragment(metrics: dict[str, Any], conf: Any | None) -> Any:
@@ -263,6 +332,8 @@ def results_fragment(metrics: dict[str, Any], conf: Any | None) -> Any:
                 "the paper says its error does not exceed 3 %",
             )
         )
+    if "model_vs_experiment" in metrics:
+        rows.extend(_versus_rows(metrics["model_vs_experiment"], metrics["bounds"]))
     rows.append(
         Row(
             "authors_detector_mtn_s",
@@ -301,6 +372,76 @@ def results_fragment(metrics: dict[str, Any], conf: Any | None) -> Any:
     return Fragment(rows=rows, sections=[section])
 
 
+def _pct(x: float | None, ref: float | None) -> str:
+    return "—" if x is None or not ref else f"{100.0 * (x - ref) / ref:+.2f} %"
+
+
+def _ci(ci: list[float | None]) -> str:
+    return "—" if ci[0] is None else f"[{ci[0]:.1f}, {ci[1]:.1f}]"
+
+
+def _versus_rows(mve: dict[str, Any], bounds: dict[str, Any]) -> list[Any]:
+    """Rows replay_makespan_mean_s, oracle_makespan_s, eq1_authors_detector_s."""
+    from preempt.results import Row
+
+    boot = mve["bootstrap"]
+    ci_how = (
+        f"{100 * boot['confidence']:.0f} % bootstrap CI over resampled episodes "
+        f"({boot['replicates']} replicates x {boot['episodes_per_replicate']} episodes)"
+    )
+    measured = mve["measured"].get("preemptive_s")
+    rep = mve["replay"]
+    st, rs = rep["structure"], rep["resampled"]
+    eq1 = mve["eq1_ours"]
+    oracle = mve["oracle"]
+    authors = mve["eq1_authors"]
+    transfer = authors["with_reactive_mts_mtf"]
+    return [
+        Row(
+            "replay_makespan_mean_s",
+            "Counterfactual replay: reactive episodes under our detector, cut at the first Neg",
+            None,
+            st["expected_s"],
+            "s",
+            f"structure-preserving replay (real episodes; after a cut success, attempts drawn "
+            f"from the pool), exact mean; {ci_how} {_ci(st['ci_s'])}, Monte Carlo mean "
+            f"{_s(st['mc_mean_s'])}, SD {_s(st['mc_sd_s'])} s; fully resampled "
+            f"{_s(rs['mc_mean_s'])} s {_ci(rs['ci_s'])} (same exact mean); vs Eq. 1 "
+            f"continuous {_s(eq1['derived_step0_s']['value'])} s, unit step "
+            f"{_s(eq1['derived_step1_s']['value'])} s (replay + 1 s per attempt: "
+            f"{_s(rep['expected_step1_s'])} s); measured preemptive (authors' detector) "
+            f"{_s(measured)} s",
+        ),
+        Row(
+            "oracle_makespan_s",
+            "Oracle bound: failures stopped at their first window's end, successes complete",
+            None,
+            oracle["value"],
+            "s",
+            f"reactive attempts, continuous time; {ci_how.split(' (')[0]} {_ci(oracle['ci_s'])}; "
+            f"unit step {_s(oracle['step1_s'])} s; reactive bound {_s(bounds['reactive_s'])} s, "
+            f"ours at the paper's rule {_s(bounds['ours_paper_rule_s'])} s, authors' measured "
+            f"{_s(bounds['authors_measured_s'])} s",
+        ),
+        Row(
+            "eq1_authors_detector_s",
+            "Eq. 1 (derived, unit step) with the authors' detector's reconstructed statistics",
+            None,
+            authors["derived_step1_s"],
+            "s",
+            f"preemptive experiment: P_TN + P_FN = {authors['rates']['neg']:.3f} (Neg; TN and FN "
+            f"indistinguishable, Eq. 1 needs only the sum), MTN {_s(authors['mtn_s'])} s, MTS "
+            f"{_s(authors['mts_s'])} s (successes), MTF {_s(authors['mtf_s'])} s (FP + NCF, not "
+            f"preempted); {_pct(authors['derived_step1_s'], measured)} vs measured "
+            f"{_s(measured)} s; continuous {_s(authors['derived_step0_s'])} s "
+            f"({_pct(authors['derived_step0_s'], measured)}: an identity up to the samples after "
+            f"each Neg), printed {_s(authors['printed_s'])} s "
+            f"({_pct(authors['printed_s'], measured)}); with the reactive MTS / MTF "
+            f"{_s(transfer.get('derived_step1_s', {}).get('value'))} s",
+        ),
+    ]
+
+
 def _s(x: float | None) -> str:
     return "—" if x is None else f"{x:.4g}"
 
@@ -329,7 +470,12 @@ def run(args: argparse.Namespace) -> int:
         log.warning("no --model: only the authors' recorded detector is reconstructed")
     measured = _measured_preemptive(args.experiment_stats)
     metrics, decisions, fragment = evaluate(
-        params, store, scorer, measured, progress=not args.no_progress
+        params,
+        store,
+        scorer,
+        measured,
+        progress=not args.no_progress,
+        measured=_measured(args.experiment_stats),
     )
     io.write_json(args.out, _json_safe(metrics))
     with io.atomic_path(args.decisions) as tmp:

@@ -27,7 +27,9 @@ PANELS = (
     ("B: true negative", ("TN",)),
     ("C: false positive", ("FP",)),
 )
-CHANNEL_COLOURS = ("#56B4E9", "#CC79A7", "#000000")  # x, y, z (no policy colour reused)
+#: F/T channel colours x, y, z (also Fig. 4A's sensor axes): sky blue, grey, black, so
+#: that no policy colour (reactive, preemptive, oracle, ours) marks a sensor axis
+CHANNEL_COLOURS = ("#56B4E9", "#999999", "#000000")
 
 
 def outcomes(attempts: pd.DataFrame) -> pd.Series:
@@ -103,10 +105,14 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     axes[0, 0].set_ylabel("force (normalised)")
     axes[1, 0].set_ylabel("torque (normalised)")
     axes[2, 0].set_ylabel("recorded detector output")
-    for row in (0, 1):
-        axes[row, 0].legend(frameon=False, ncol=3, loc="lower left", fontsize=style.font_size - 2)
-    # before the detector's first output the panel is empty: room for the legend there
-    axes[2, 0].legend(frameon=False, loc="upper left", fontsize=style.font_size - 2)
+    for row in range(3):  # beside the last column: the traces fill the axes
+        axes[row, -1].legend(
+            *axes[row, 0].get_legend_handles_labels(),
+            frameon=False,
+            loc="upper left",
+            bbox_to_anchor=(1.01, 1.0),
+            fontsize=style.font_size - 2,
+        )
     fig.suptitle(
         "Preemptive experiment: F/T and the authors' recorded detector "
         "(dashed: first detector output)",

@@ -102,14 +102,14 @@ def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[
         ax = axes[0, col]
         ax.imshow(
             grid / max(total, 1),
-            cmap="Blues",
+            cmap="Greys",  # not Blues: blue is the preemptive policy's colour
             vmin=0,
-            vmax=max(grid.max() / total, 1e-9) if total else 1,
+            # the largest cell at ~60 % grey, so black text stays legible on every cell
+            vmax=1.6 * max(grid.max() / total, 1e-9) if total else 1,
         )
         for i, row in enumerate(GRID):
             for j, cell in enumerate(row):
                 frac = grid[i, j] / total if total else float("nan")
-                dark = total and grid[i, j] / grid.max() > 0.6
                 ax.text(
                     j,
                     i,
@@ -117,7 +117,7 @@ def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[
                     ha="center",
                     va="center",
                     fontsize=style.font_size - 1,
-                    color="white" if dark else "black",
+                    color="black",
                 )
         ax.set_xticks(range(3), COLUMNS)
         ax.set_yticks(range(2), ROWS)

@@ -6,20 +6,25 @@ data unchanged. One CSV per attempt, no header: Timestamp (ISO 8601 with a UTC o
 F_x..T_z, label (1 success, 0 failure), and the detector column: "-50" under the
 reactive policy, "(-50.0, -50.0)" / "[P(success), P(failure)]" under the preemptive one.
 
-`collect_training` runs independent attempts (the paper's 250 training attempts);
-`collect_episodes` repeats attempts until the first success (the verification
-experiments' episodes). Each attempt draws its own lateral pose noise from the seed.
-Timestamps start at a fixed epoch and advance by each attempt's robot time plus a reset
-gap, so a seed gives byte-identical files.
+Work is cut into *units*: one training attempt, or one episode (attempts until the first
+success, as in the verification experiments). A unit's seeds depend only on (base seed,
+experiment, unit index), never on which process or shard ran it, so local worker pools
+and Hydra shards give the same attempts as one process. Units are run by `run_units`
+(a fork pool for `workers > 1`), shards are saved as Parquet (`save_shard`) and merged
+(`load_shards`) in unit order; `write_dataset` then stamps and writes the CSVs in that
+order (timestamps from a fixed epoch: a seed gives byte-identical files) plus the
+manifest `collect.json`.
 """
 
 from __future__ import annotations
 
 import logging
-from dataclasses import dataclass
+import multiprocessing as mp
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
@@ -32,13 +37,32 @@ if TYPE_CHECKING:
     from preempt.bt.tree import Policy
     from preempt.sim.robot import SimRobot
 
-__all__ = ["EPOCH", "NeverDecides", "SimAttempt", "collect_episodes", "collect_training"]
+__all__ = [
+    "EPOCH",
+    "EXPERIMENT_STREAMS",
+    "NeverDecides",
+    "SimAttempt",
+    "Unit",
+    "attempt_csv",
+    "collect_episodes",
+    "collect_training",
+    "load_shards",
+    "plan_units",
+    "run_units",
+    "save_shard",
+    "summarise",
+    "unit_seed",
+    "write_dataset",
+]
 
 log = logging.getLogger(__name__)
 
 #: Timestamp of the first simulated attempt (any fixed instant: files must be reproducible).
 EPOCH = datetime(2026, 1, 1, tzinfo=UTC)
 RESET_GAP_S = 5.0  # robot time between attempts (return to start), as in the real logs
+MAX_EPISODE_ATTEMPTS = 50
+#: seed stream of each experiment key: independent noise per experiment
+EXPERIMENT_STREAMS = {"training": 0, "reactive": 1, "preemptive": 2}
 
 
 class NeverDecides:
@@ -56,40 +80,234 @@ class NeverDecides:
 
 
 @dataclass(frozen=True)
-class SimAttempt:
-    """One simulated attempt: its outcome, the hole's true offset and its samples."""
+class Unit:
+    """One piece of work: a training attempt (`episode=False`) or an episode."""
 
-    index: int
+    experiment: str  # key of data.experiments: training, reactive, preemptive
+    index: int  # unit index within the experiment
+    policy: str  # "reactive" | "preemptive"
+    episode: bool
+
+
+@dataclass(frozen=True)
+class SimAttempt:
+    """One simulated attempt: its outcome, the hole's true offset and its samples.
+
+    `decision`/`decision_time_s` are the classifier's first verdict (time from the
+    attempt's first sample), None with the never-deciding classifier.
+    """
+
+    experiment: str
+    unit: int
+    attempt: int  # attempt number within the unit (0 for training attempts)
     seed: int
     outcome: str
     label: int
     offset: tuple[float, float]
+    iterations: int
+    decision: str | None
+    decision_time_s: float | None
     frame: pd.DataFrame  # runner's AttemptRecord.frame(): Timestamp (s), F_x..T_z, ...
 
     @property
     def duration_s(self) -> float:
-        t = self.frame["Timestamp"].to_numpy()
-        return float(t[-1] - t[0]) if len(t) else 0.0
+        """Samples x period (the convention of `stats.time_source: samples`)."""
+        return len(self.frame) * 0.02
+
+    def manifest_row(self) -> dict[str, Any]:
+        return {
+            "experiment": self.experiment,
+            "unit": self.unit,
+            "attempt": self.attempt,
+            "seed": self.seed,
+            "outcome": self.outcome,
+            "label": self.label,
+            "offset_x_mm": round(self.offset[0] * 1e3, 6),
+            "offset_y_mm": round(self.offset[1] * 1e3, 6),
+            "iterations": self.iterations,
+            "n_samples": len(self.frame),
+            "decision": self.decision,
+            "decision_time_s": self.decision_time_s,
+        }
 
 
-def _run(
-    robot: SimRobot, classifier: Classifier, seed: int, index: int, policy: Policy
+def unit_seed(base: int, experiment: str, unit: int, attempt: int = 0) -> int:
+    """A 32-bit seed from (base seed, experiment stream, unit, attempt): order-free."""
+    stream = EXPERIMENT_STREAMS.get(experiment, 99)
+    state = np.random.SeedSequence([int(base), stream, int(unit), int(attempt)])
+    return int(state.generate_state(1)[0])
+
+
+def plan_units(counts: dict[str, tuple[int, str, bool]]) -> list[Unit]:
+    """Units of every experiment: {key: (count, policy, episode?)}, in key then index order."""
+    return [
+        Unit(key, i, policy, episode)
+        for key, (n, policy, episode) in counts.items()
+        for i in range(n)
+    ]
+
+
+def _run_attempt(
+    robot: SimRobot, classifier: Classifier, unit: Unit, attempt: int, base_seed: int
 ) -> SimAttempt:
     from preempt.bt.runner import run_attempt
 
+    seed = unit_seed(base_seed, unit.experiment, unit.index, attempt)
     robot.reset(seed)
     classifier.reset()
-    record = run_attempt(robot, classifier, policy=policy)
+    record = run_attempt(robot, classifier, robot.cfg.skill.tree_params(), policy=unit.policy)  # type: ignore[arg-type]
     frame = record.frame()
     offset = (float(robot.hole_offset[0]), float(robot.hole_offset[1]))
-    return SimAttempt(index, seed, record.outcome, record.label, offset, frame)
+    t_decision = None
+    if record.decision_time is not None:
+        t_decision = round(float(record.decision_time - record.start_time), 6)
+    return SimAttempt(
+        unit.experiment,
+        unit.index,
+        attempt,
+        seed,
+        record.outcome,
+        record.label,
+        offset,
+        record.iterations,
+        record.decision,
+        t_decision,
+        frame,
+    )
 
 
-def attempt_csv(attempt: SimAttempt, start: datetime, policy: Policy) -> str:
+def run_unit(
+    robot: SimRobot, classifier: Classifier, unit: Unit, base_seed: int
+) -> list[SimAttempt]:
+    """All attempts of one unit (an episode runs until its first success)."""
+    if not unit.episode:
+        return [_run_attempt(robot, classifier, unit, 0, base_seed)]
+    done: list[SimAttempt] = []
+    for k in range(MAX_EPISODE_ATTEMPTS):
+        done.append(_run_attempt(robot, classifier, unit, k, base_seed))
+        if done[-1].outcome == "success":
+            return done
+    log.warning("%s episode %d: no success in %d attempts", unit.experiment, unit.index, k + 1)
+    return done
+
+
+ClassifierFactory = Callable[[], Classifier]
+_worker: dict[str, Any] = {}
+
+
+def _init_worker(cfg: SimConfig, factory: ClassifierFactory | None, base_seed: int) -> None:
+    from preempt.sim.robot import SimRobot
+
+    try:  # one core per worker: torch (if a detector loads it) must not spread out
+        import torch
+
+        torch.set_num_threads(1)
+    except ImportError:  # pragma: no cover - torch is a dependency
+        pass
+    _worker.update(
+        robot=SimRobot(cfg),
+        classifier=factory() if factory is not None else NeverDecides(),
+        seed=base_seed,
+    )
+
+
+def _work(unit: Unit) -> list[SimAttempt]:
+    return run_unit(_worker["robot"], _worker["classifier"], unit, _worker["seed"])
+
+
+def run_units(
+    cfg: SimConfig,
+    units: Sequence[Unit],
+    base_seed: int,
+    workers: int = 1,
+    classifier: ClassifierFactory | None = None,
+    desc: str = "collect",
+    progress: bool = True,
+) -> list[list[SimAttempt]]:
+    """Run `units` (in order of the result; `workers > 1`: a fork pool, same results).
+
+    `classifier` builds each process's classifier (None: `NeverDecides`); it is used for
+    every unit, so a reactive unit with a detector records its decisions.
+    """
+    from tqdm import tqdm
+
+    bar = {
+        "total": len(units),
+        "desc": desc,
+        "unit": "unit",
+        "leave": False,
+        "disable": not progress,
+    }
+    if workers <= 1 or len(units) <= 1:
+        _init_worker(cfg, classifier, base_seed)
+        return [_work(u) for u in tqdm(units, **bar)]
+    ctx = mp.get_context("fork")  # workers inherit the imports; no re-import of __main__
+    with ctx.Pool(workers, initializer=_init_worker, initargs=(cfg, classifier, base_seed)) as pool:
+        return list(tqdm(pool.imap(_work, units, chunksize=1), **bar))
+
+
+# --- shards (Hydra multirun / cluster jobs) --------------------------------------------
+def save_shard(results: Sequence[list[SimAttempt]], path: Path) -> None:
+    """One Parquet file of a shard's attempts (frames stacked, with their keys)."""
+    frames = []
+    for attempts in results:
+        for a in attempts:
+            f = a.frame.copy()
+            for key, value in a.manifest_row().items():
+                f[key] = value
+            f["offset_x"], f["offset_y"] = a.offset
+            frames.append(f)
+    table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    with io.atomic_path(path) as tmp:
+        table.to_parquet(tmp, index=False)
+
+
+def load_shards(paths: Sequence[Path]) -> list[list[SimAttempt]]:
+    """Merge shard files into units, in (experiment stream, unit, attempt) order.
+
+    Each unit must appear exactly once over all shards.
+    """
+    keys = ["experiment", "unit", "attempt"]
+    frame_columns = ["Timestamp", *WRENCH_COLUMNS, "label", "p_success", "p_failure", "decision"]
+    units: dict[tuple[str, int], list[SimAttempt]] = {}
+    for path in paths:
+        table = pd.read_parquet(path)
+        if table.empty:
+            continue
+        for (exp, unit, attempt), g in table.groupby(keys, sort=True):
+            row = g.iloc[0]
+            a = SimAttempt(
+                str(exp),
+                int(unit),
+                int(attempt),
+                int(row["seed"]),
+                str(row["outcome"]),
+                int(row["label"]),
+                (float(row["offset_x"]), float(row["offset_y"])),
+                int(row["iterations"]),
+                None if pd.isna(row["decision"]) else str(row["decision"]),
+                None if pd.isna(row["decision_time_s"]) else float(row["decision_time_s"]),
+                g[frame_columns[:-1]]
+                .assign(decision=g["decision"].to_numpy())
+                .reset_index(drop=True),
+            )
+            units.setdefault((a.experiment, a.unit), []).append(a)
+    ordered = sorted(units, key=lambda k: (EXPERIMENT_STREAMS.get(k[0], 99), k[0], k[1]))
+    out = []
+    for key in ordered:
+        attempts = sorted(units[key], key=lambda a: a.attempt)
+        if [a.attempt for a in attempts] != list(range(len(attempts))):
+            raise ValueError(f"shards: unit {key} appears more than once or has gaps")
+        out.append(attempts)
+    return out
+
+
+# --- writing -------------------------------------------------------------------------
+def attempt_csv(attempt: SimAttempt, start: datetime, policy: str) -> str:
     """The attempt as dataset CSV text (rows stamped from `start` at robot time)."""
     f = attempt.frame
     t = f["Timestamp"].to_numpy() - f["Timestamp"].to_numpy()[0]
-    stamps = pd.Series(pd.Timestamp(start) + pd.to_timedelta(t, unit="s"))
+    stamps = pd.Series(pd.Timestamp(start) + pd.to_timedelta(np.round(t, 6), unit="s"))
     out = pd.DataFrame({"Timestamp": stamps.dt.strftime("%Y-%m-%d %H:%M:%S.%f") + "+00:00"})
     for name in WRENCH_COLUMNS:
         out[name] = f[name].to_numpy()
@@ -103,34 +321,76 @@ def attempt_csv(attempt: SimAttempt, start: datetime, policy: Policy) -> str:
     return out.to_csv(header=False, index=False, float_format="%.6g", lineterminator="\n")
 
 
-def _write(attempts: list[SimAttempt], folder: Path, policy: Policy) -> list[Path]:
-    paths = []
-    clock = EPOCH
-    for attempt in attempts:
-        name = f"Sim-Bearing_Twist-Insert_{clock:%Y-%m-%d_%H-%M-%S}_{attempt.index:04d}.csv"
-        path = folder / name
-        io.write_text(path, attempt_csv(attempt, clock, policy))
-        paths.append(path)
-        clock += timedelta(seconds=attempt.duration_s + RESET_GAP_S)
-    return paths
+def write_dataset(
+    results: Sequence[list[SimAttempt]],
+    out_dir: Path,
+    folders: dict[str, str],
+    policies: dict[str, str],
+) -> list[dict[str, Any]]:
+    """Write every attempt's CSV into out_dir/folders[experiment]; return manifest rows.
+
+    Attempts of one experiment are stamped consecutively from `EPOCH` (attempt time plus
+    a reset gap), in unit order, so episodes read back in the order they ran.
+    """
+    rows: list[dict[str, Any]] = []
+    clocks: dict[str, datetime] = {}
+    for attempts in results:
+        for a in attempts:
+            clock = clocks.get(a.experiment, EPOCH)
+            name = (
+                f"Sim-Bearing_Twist-Insert_{clock:%Y-%m-%d_%H-%M-%S}_"
+                f"{a.unit:04d}-{a.attempt:02d}.csv"
+            )
+            path = Path(out_dir) / folders[a.experiment] / name
+            io.write_text(path, attempt_csv(a, clock, policies[a.experiment]))
+            rows.append({"file": f"{folders[a.experiment]}/{name}", **a.manifest_row()})
+            clocks[a.experiment] = clock + timedelta(seconds=round(a.duration_s + RESET_GAP_S, 6))
+    return rows
 
 
+def summarise(results: Sequence[list[SimAttempt]]) -> dict[str, Any]:
+    """Per experiment: attempts, successes, failure rate, MTS, MTF, episodes, makespans."""
+    out: dict[str, Any] = {}
+    for exp in dict.fromkeys(a.experiment for r in results for a in r):
+        units = [r for r in results if r and r[0].experiment == exp]
+        flat = [a for r in units for a in r]
+        labels = np.array([a.label for a in flat])
+        times = np.array([a.duration_s for a in flat])
+        entry: dict[str, Any] = {
+            "attempts": len(flat),
+            "successes": int(labels.sum()),
+            "failure_rate": float(1 - labels.mean()) if flat else None,
+            "mts_s": float(times[labels == 1].mean()) if labels.any() else None,
+            "mtf_s": float(times[labels == 0].mean()) if (labels == 0).any() else None,
+        }
+        if exp != "training":  # the verification experiments are episodes
+            spans = np.array([sum(a.duration_s for a in r) for r in units])
+            entry.update(
+                episodes=len(units),
+                makespan_mean_s=float(spans.mean()),
+                makespan_sd_s=float(spans.std()),
+            )
+        out[exp] = entry
+    return out
+
+
+# --- convenience (tests, the command) ------------------------------------------------
 def collect_training(
-    cfg: SimConfig, out_dir: Path, attempts: int, seed: int = 0, folder: str = "Twist-Training"
+    cfg: SimConfig,
+    out_dir: Path,
+    attempts: int,
+    seed: int = 0,
+    folder: str = "Twist-Training",
+    workers: int = 1,
 ) -> list[SimAttempt]:
     """`attempts` independent reactive attempts into out_dir/folder (one CSV each)."""
-    from tqdm import tqdm
-
-    from preempt.sim.robot import SimRobot
-
-    robot = SimRobot(cfg)
-    done = [
-        _run(robot, NeverDecides(), seed * 1_000_003 + i, i, "reactive")
-        for i in tqdm(range(attempts), desc="collect", unit="attempt", leave=False)
-    ]
-    _write(done, Path(out_dir) / folder, "reactive")
-    successes = sum(a.label for a in done)
-    log.info("collected %d attempts (%d succeed) into %s", attempts, successes, out_dir)
+    units = plan_units({"training": (attempts, "reactive", False)})
+    results = run_units(cfg, units, seed, workers)
+    write_dataset(results, out_dir, {"training": folder}, {"training": "reactive"})
+    done = [a for r in results for a in r]
+    log.info(
+        "collected %d attempts (%d succeed) into %s", attempts, sum(a.label for a in done), out_dir
+    )
     return done
 
 
@@ -138,30 +398,20 @@ def collect_episodes(
     cfg: SimConfig,
     out_dir: Path,
     episodes: int,
-    classifier: Classifier,
     policy: Policy,
     folder: str,
     seed: int = 0,
-    max_attempts: int = 50,
+    experiment: str = "reactive",
+    workers: int = 1,
+    classifier: ClassifierFactory | None = None,
 ) -> list[list[SimAttempt]]:
     """`episodes` episodes (attempts until the first success) under `policy`."""
-    from tqdm import tqdm
+    units = plan_units({experiment: (episodes, policy, True)})
+    results = run_units(cfg, units, seed, workers, classifier)
+    write_dataset(results, out_dir, {experiment: folder}, {experiment: policy})
+    return results
 
-    from preempt.sim.robot import SimRobot
 
-    robot = SimRobot(cfg)
-    result: list[list[SimAttempt]] = []
-    index = 0
-    for e in tqdm(range(episodes), desc="collect", unit="episode", leave=False):
-        episode: list[SimAttempt] = []
-        for _ in range(max_attempts):
-            attempt = _run(robot, classifier, seed * 1_000_003 + index, index, policy)
-            episode.append(attempt)
-            index += 1
-            if attempt.outcome == "success":
-                break
-        else:
-            log.warning("episode %d: no success in %d attempts", e, max_attempts)
-        result.append(episode)
-    _write([a for ep in result for a in ep], Path(out_dir) / folder, policy)
-    return result
+def config_record(cfg: SimConfig) -> dict[str, Any]:
+    """The simulator configuration as plain data (for the manifest)."""
+    return asdict(cfg)

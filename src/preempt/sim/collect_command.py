@@ -1,11 +1,21 @@
-"""Collect simulated attempts with the behaviour tree, in the dataset's CSV layout.
+"""Stage `collect`: simulated attempts of the behaviour tree, in the dataset's CSV layout.
 
 Writes OUT/Twist-Training/ (`sim.collect.training_attempts` independent attempts under
-the reactive policy) and, with --reactive-episodes > 0, OUT/Twist-Reactive-Verification/
-(episodes: attempts until the first success), one CSV per attempt as in the public
-dataset, plus OUT/collect.json (counts, failure rates, mean attempt times). Each attempt
-draws lateral pose noise N(0, sim.lateral_sd) from the seed; `preempt validate OUT/...`
+the reactive policy) and OUT/Twist-Reactive-Verification/ (`sim.collect.reactive_episodes`
+episodes: attempts until the first success), one CSV per attempt as in the public
+dataset (folder names from `data.experiments`), plus the manifest OUT/collect.json
+(configuration, seeds, one row per attempt with its file, offset and outcome, and a
+summary: failure rate, MTS, MTF, makespans). With --model, preemptive episodes
+(`--preemptive-episodes`) run with that detector and go to
+Twist-Preemptive-Verification/. Each attempt draws lateral pose noise N(0,
+sim.lateral_sd) from (seed, experiment, unit, attempt); `preempt validate OUT/...`
 accepts the files.
+
+Parallel: `--workers W` (default `sim.collect.workers`) runs units on W processes with
+identical results. Clusters: `--shard K --shards N --shard-out FILE` runs every N-th unit
+from K into a Parquet shard (what `python -m preempt.sim.collect_app -m shard=0,1,2,3`
+does through a Hydra launcher); `--merge FILE... --out OUT` writes the dataset from
+shards, identical to a one-process run.
 """
 
 from __future__ import annotations
@@ -13,12 +23,13 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
+from typing import Any
 
 log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, required=True, help="folder for the CSV folders")
+    parser.add_argument("--out", type=Path, default=None, help="folder for the CSV folders")
     parser.add_argument(
         "--params", type=Path, default=None, help="params.yaml (default: the project's)"
     )
@@ -26,53 +37,114 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--reactive-episodes", type=int, default=None, help="override reactive episodes"
     )
+    parser.add_argument(
+        "--preemptive-episodes", type=int, default=0, help="preemptive episodes (need --model)"
+    )
+    parser.add_argument("--model", type=Path, default=None, help="detector model.pt")
+    parser.add_argument("--seed", type=int, default=None, help="override sim.collect.seed")
+    parser.add_argument("--noise-mm", type=float, default=None, help="override lateral noise SD")
+    parser.add_argument("--workers", type=int, default=None, help="override sim.collect.workers")
+    parser.add_argument("--shard", type=int, default=None, help="run only shard K of --shards")
+    parser.add_argument("--shards", type=int, default=1, help="number of shards")
+    parser.add_argument("--shard-out", type=Path, default=None, help="Parquet file of a shard")
+    parser.add_argument("--merge", type=Path, nargs="+", default=None, help="shard files")
+    parser.add_argument(
+        "--summary", type=Path, default=None, help="also write the summary JSON here (metrics)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def run(args: argparse.Namespace) -> int:
-    import numpy as np
+def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int, dict[str, Any]]:
+    """(SimConfig, base seed, plan {experiment: (count, policy, episode?)}) from params + args."""
+    from dataclasses import replace
 
-    from preempt import config, io
-    from preempt.sim.collect import NeverDecides, collect_episodes, collect_training
     from preempt.sim.config import SimConfig
 
-    params = config.load_params(args.params) if args.params else config.load_params()
     if "sim" not in params:
         raise SystemExit("params.yaml has no `sim` section: run `preempt compose-params`")
     cfg = SimConfig.from_mapping(params["sim"])
-    seed = int(params.get("seed", 0))
-    n_train = cfg.collect.training_attempts if args.attempts is None else args.attempts
-    n_episodes = (
-        cfg.collect.reactive_episodes if args.reactive_episodes is None else args.reactive_episodes
-    )
-    summary: dict[str, object] = {"seed": seed, "lateral_sd_m": cfg.lateral_sd}
+    if args.noise_mm is not None:
+        cfg = replace(cfg, lateral_sd=args.noise_mm * 1e-3)
+    col = cfg.collect
+    seed = col.seed if args.seed is None else args.seed
+    n_train = col.training_attempts if args.attempts is None else args.attempts
+    n_reactive = col.reactive_episodes if args.reactive_episodes is None else args.reactive_episodes
+    plan: dict[str, Any] = {}
     if n_train > 0:
-        done = collect_training(cfg, args.out, n_train, seed=seed)
-        labels = np.array([a.label for a in done])
-        times = np.array([a.duration_s for a in done])
-        summary["training"] = {
-            "attempts": len(done),
-            "successes": int(labels.sum()),
-            "failure_rate": float(1 - labels.mean()),
-            "mts_s": float(times[labels == 1].mean()) if labels.any() else None,
-            "mtf_s": float(times[labels == 0].mean()) if (labels == 0).any() else None,
+        plan["training"] = (n_train, "reactive", False)
+    if n_reactive > 0:
+        plan["reactive"] = (n_reactive, "reactive", True)
+    if args.preemptive_episodes > 0:
+        if args.model is None:
+            raise SystemExit("--preemptive-episodes needs --model (a trained detector)")
+        plan["preemptive"] = (args.preemptive_episodes, "preemptive", True)
+    return cfg, int(seed), plan
+
+
+def run(args: argparse.Namespace) -> int:
+    from preempt import config, io
+    from preempt.sim.collect import (
+        config_record,
+        load_shards,
+        plan_units,
+        run_units,
+        save_shard,
+        summarise,
+        write_dataset,
+    )
+
+    params = config.load_params(args.params) if args.params else config.load_params()
+    cfg, seed, plan = settings(params, args)
+    folders = dict(params.get("data", {}).get("experiments", {}))
+    folders = {k: folders.get(k, default) for k, default in _FOLDERS.items()}
+    factory = None
+    if args.model is not None:
+        from preempt.sim.closed_loop import DetectorFactory
+
+        factory = DetectorFactory.from_params(args.model, params)
+    workers = cfg.collect.workers if args.workers is None else args.workers
+    if args.merge is not None:
+        results = load_shards(args.merge)
+    else:
+        units = plan_units(plan)
+        if args.shard is not None:
+            if not 0 <= args.shard < args.shards:
+                raise SystemExit(f"--shard must be in [0, {args.shards}), got {args.shard}")
+            units = units[args.shard :: args.shards]
+        results = run_units(cfg, units, seed, workers, factory, progress=not args.no_progress)
+        if args.shard is not None:
+            if args.shard_out is None:
+                raise SystemExit("--shard needs --shard-out FILE")
+            save_shard(results, args.shard_out)
+            log.info(
+                "shard %d/%d: %d units -> %s", args.shard, args.shards, len(units), args.shard_out
+            )
+            return 0
+    if args.out is None:
+        raise SystemExit("--out is required (except with --shard)")
+    policies = {k: ("preemptive" if k == "preemptive" else "reactive") for k in folders}
+    with io.atomic_dir(args.out) as tmp:
+        rows = write_dataset(results, tmp, folders, policies)
+        summary = summarise(results)
+        manifest = {
+            "seed": seed,
+            "lateral_sd_m": cfg.lateral_sd,
+            "plan": {k: {"units": n, "policy": p, "episodes": e} for k, (n, p, e) in plan.items()},
+            "merged_shards": [str(p) for p in args.merge] if args.merge else None,
+            "summary": summary,
+            "sim": config_record(cfg),
+            "attempts": rows,
         }
-    if n_episodes > 0:
-        episodes = collect_episodes(
-            cfg,
-            args.out,
-            n_episodes,
-            NeverDecides(),
-            "reactive",
-            "Twist-Reactive-Verification",
-            seed=seed + 1,
-        )
-        flat = [a for ep in episodes for a in ep]
-        summary["reactive"] = {
-            "episodes": len(episodes),
-            "attempts": len(flat),
-            "failure_rate": float(np.mean([1 - a.label for a in flat])),
-            "makespan_mean_s": float(np.mean([sum(a.duration_s for a in ep) for ep in episodes])),
-        }
-    io.write_json(Path(args.out) / "collect.json", summary)
-    log.info("collect: %s", summary)
+        io.write_json(tmp / "collect.json", manifest)
+    if args.summary is not None:
+        io.write_json(args.summary, {"seed": seed, "lateral_sd_m": cfg.lateral_sd, **summary})
+    for key, entry in summary.items():
+        log.info("collect %s: %s", key, entry)
     return 0
+
+
+_FOLDERS = {
+    "training": "Twist-Training",
+    "reactive": "Twist-Reactive-Verification",
+    "preemptive": "Twist-Preemptive-Verification",
+}

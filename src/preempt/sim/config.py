@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 __all__ = [
     "CalibrationConfig",
+    "ClosedLoopConfig",
     "CollectConfig",
     "DriveConfig",
     "GeometryConfig",
@@ -33,7 +34,7 @@ class GeometryConfig:
     bearing_diameter: float = 0.036
     bearing_height: float = 0.012
     clearance: float = 0.0001  # radial gap between bearing and hole wall
-    chamfer: float = 0.00035  # 45 degree chamfer: radial width = depth (calibrated)
+    chamfer: float = 0.0002  # 45 degree chamfer: radial width = depth (calibrated)
     hole_depth: float = 0.008  # seated depth (the hole has a floor)
     ring_outer_radius: float = 0.032  # outer radius of the collision ring
     plate_size: float = 0.12  # square plate (visual beyond the ring)
@@ -94,20 +95,38 @@ class SensorConfig:
 
 @dataclass(frozen=True)
 class SkillConfig:
-    """The scripted twist-insert attempt used for calibration (mirrors the BT's defaults)."""
+    """The twist-insert skill on the simulator: the scripted attempt and the tree's params.
+
+    Speeds and force are tuned so that simulated attempts take as long as the real ones
+    and press as hard (NOTES.md "Simulator"): first contact ~6.5 s after the start
+    (real training 6.5 s), one iteration ~10.3 s (real ~10.4 s: a failed attempt of
+    N = 6 iterations lasts ~68 s, real MTF 68.4 s), F_z median ~-9.4 N while in contact
+    (real -8.8 N). `tree_params()` gives the behaviour tree the same numbers.
+    """
 
     approach_height: float = 0.02
     approach_speed: float = 0.05
-    descend_speed: float = 0.005
-    contact_force: float = 5.0
-    overshoot: float = 0.002
+    descend_speed: float = 0.0022  # 12 mm to the plate in ~5.5 s
+    contact_force: float = 10.0  # guarded stops; the real cell pressed ~9-20 N
+    overshoot: float = 0.003  # kp_z 5000 N/m x 3 mm = 15 N > contact_force at the floor
     twist_deg: float = 15.0
-    twist_speed: float = math.radians(30.0)
+    twist_speed: float = math.radians(2.0)  # the real T_z ramps over ~7 s per twist
     lift: float = 0.001
-    lift_speed: float = 0.005
-    push_speed: float = 0.005
+    lift_speed: float = 0.001
+    push_speed: float = 0.002
     at_z_tolerance: float = 0.0005
     iterations: int = 6
+    timeout_s: float = 120.0  # robot-clock limit on the tree's insertion process
+
+    def tree_params(self, hole: Any = None) -> Any:
+        """The behaviour tree's `TwistInsertParams` with these numbers (hole: a `Pose`)."""
+        from preempt.bt.robot import Pose
+        from preempt.bt.tree import TwistInsertParams
+
+        return TwistInsertParams(
+            hole=hole if hole is not None else Pose(0.0, 0.0, 0.0),
+            **{f.name: getattr(self, f.name) for f in fields(self)},
+        )
 
 
 @dataclass(frozen=True)
@@ -131,14 +150,42 @@ class CalibrationConfig:
 
 @dataclass(frozen=True)
 class CollectConfig:
-    """Closed-loop collection (`preempt collect`): the paper's experiment sizes."""
+    """Stage `collect`: how many attempts and episodes, on how many processes, seed.
 
-    training_attempts: int = 250
-    reactive_episodes: int = 120
+    The paper ran 250 training attempts and 120 episodes per verification experiment;
+    the committed stage collects fewer (a simulated attempt costs ~1-3 s of one core):
+    see NOTES.md "Simulator".
+    """
+
+    training_attempts: int = 150
+    reactive_episodes: int = 30
+    workers: int = 2
+    seed: int = 0
 
     def __post_init__(self) -> None:
-        if self.training_attempts < 0 or self.reactive_episodes < 0:
-            raise ValueError("sim.collect: attempt and episode counts must be >= 0")
+        if self.training_attempts < 0 or self.reactive_episodes < 0 or self.workers < 1:
+            raise ValueError("sim.collect: counts must be >= 0 and workers >= 1")
+
+
+@dataclass(frozen=True)
+class ClosedLoopConfig:
+    """Stage `sim_closed_loop`: detector trained on simulated training data, then episodes.
+
+    `max_epochs` caps the paper's training budget (the simulated training set is small);
+    `reactive_episodes` / `preemptive_episodes` are run live with that detector.
+    """
+
+    max_epochs: int = 60
+    reactive_episodes: int = 40
+    preemptive_episodes: int = 40
+    workers: int = 2
+    seed: int = 1
+
+    def __post_init__(self) -> None:
+        if min(self.max_epochs, self.reactive_episodes, self.preemptive_episodes) < 1:
+            raise ValueError("sim.closed_loop: epochs and episode counts must be >= 1")
+        if self.workers < 1:
+            raise ValueError("sim.closed_loop.workers must be >= 1")
 
 
 @dataclass(frozen=True)
@@ -153,6 +200,7 @@ class SimConfig:
     skill: SkillConfig = field(default_factory=SkillConfig)
     calibration: CalibrationConfig = field(default_factory=CalibrationConfig)
     collect: CollectConfig = field(default_factory=CollectConfig)
+    closed_loop: ClosedLoopConfig = field(default_factory=ClosedLoopConfig)
 
     def __post_init__(self) -> None:
         if not 0 < self.timestep <= 0.005:
@@ -196,6 +244,7 @@ class SimConfig:
             "skill": SkillConfig,
             "calibration": CalibrationConfig,
             "collect": CollectConfig,
+            "closed_loop": ClosedLoopConfig,
         }
         kwargs: dict[str, Any] = {}
         for key, value in top.items():

@@ -1,11 +1,15 @@
 """Tabulate a Hydra multirun of `python -m preempt.train -m ...`: mean ± SD across seeds.
 
-Reads every `<sweep>/<job>/metrics.json` (written by each job), groups the jobs by their
-configuration (the job's Hydra overrides, from `.hydra/overrides.yaml`, other than `seed=`
-and those shared by all jobs; the model name where nothing is left) and writes
-`<out>/summary.csv` (one row per configuration: n seeds, mean and SD of each metric),
-`<out>/summary.md` (mean ± SD) and `<out>/summary.png` (bars with SD whiskers).
-SD is the sample SD (ddof 1); with one seed it is left empty.
+Reads every `<sweep>/<job>/metrics.json` (written by each job; several sweeps may be
+given), groups the jobs by their configuration (the job's Hydra overrides, from
+`.hydra/overrides.yaml`, other than `seed=` and those shared by all jobs; an ablation
+arm `+ablation/arm=NAME` is labelled NAME; the model name where nothing is left) and
+writes `<out>/summary.csv` (one row per configuration: n seeds, mean and SD of each
+metric), `summary.json` (the same plus every job's row), `summary.md` (mean ± SD) and
+`summary.png` (bars with SD whiskers). SD is the sample SD (ddof 1); with one seed it
+is left empty. The metrics include the downstream ones of `preempt.training.downstream`
+(the paper's rule and Eq. 1 on the validation attempts; `test_*` on the held-out
+reactive set) where the jobs report them.
 """
 
 from __future__ import annotations
@@ -31,26 +35,48 @@ METRICS = (
     "val_attempt_auc",
     "val_attempt_last_auc",
     "val_loss",
+    "val_detect_tp",
+    "val_detect_fn",
+    "val_detect_tn",
+    "val_detect_fp",
+    "val_detect_ncs",
+    "val_detect_ncf",
+    "val_detect_mtn_s",
+    "val_eq1_preemptive_s",
+    "val_eq9_reactive_s",
+    "val_eq1_saving_pct",
+    "test_detect_mtn_s",
+    "test_eq1_preemptive_s",
+    "test_eq9_reactive_s",
+    "test_eq1_saving_pct",
+    "best_epoch",
+    "global_steps",
     "parameters",
     "fit_wall_s",
 )
+#: the override that names an ablation arm (conf/ablation/arm/NAME.yaml)
+ARM_OVERRIDE = "+ablation/arm="
 FIGURE_METRICS = ("val_window_auc", "val_attempt_auc", "val_window_bacc", "val_attempt_bacc")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("sweep", type=Path, help="a multirun directory (multirun/<date>/<time>)")
-    parser.add_argument("--out", type=Path, default=None, help="output folder (default: sweep)")
+    parser.add_argument(
+        "sweep", type=Path, nargs="+", help="multirun directories (multirun/<date>/<time>)"
+    )
+    parser.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: the first sweep)"
+    )
 
 
-def load_jobs(sweep: Path) -> pd.DataFrame:
-    """One row per job (its metrics.json), with the job folder name."""
+def load_jobs(*sweeps: Path) -> pd.DataFrame:
+    """One row per job (its metrics.json), with the job folder name and its `config`."""
     import pandas as pd
 
-    files = sorted(sweep.glob("*/metrics.json"))
+    files = sorted(f for sweep in sweeps for f in sweep.glob("*/metrics.json"))
     if not files:
         raise FileNotFoundError(
-            f"{sweep}: no */metrics.json; pass the folder of a finished "
-            "`python -m preempt.train -m ...` sweep"
+            f"{', '.join(map(str, sweeps))}: no */metrics.json; pass the folder of a "
+            "finished `python -m preempt.train -m ...` sweep"
         )
     rows, overrides = [], []
     for f in files:
@@ -58,11 +84,13 @@ def load_jobs(sweep: Path) -> pd.DataFrame:
             metrics = json.loads(f.read_text())
         except json.JSONDecodeError as err:
             raise ValueError(f"{f}: not valid JSON ({err}); rerun that job") from err
-        rows.append({"job": f.parent.name, **metrics})
+        rows.append({"job": f"{f.parent.parent.name}/{f.parent.name}", **metrics})
         overrides.append(_overrides(f.parent))
     common = set.intersection(*overrides)
     for row, ov in zip(rows, overrides, strict=True):
-        row["config"] = " ".join(sorted(ov - common)) or str(row.get("model", row["job"]))
+        arm = sorted(o.removeprefix(ARM_OVERRIDE) for o in ov if o.startswith(ARM_OVERRIDE))
+        label = " ".join(arm) if arm else " ".join(sorted(ov - common))
+        row["config"] = label or str(row.get("model", row["job"]))
     return pd.DataFrame(rows)
 
 
@@ -93,10 +121,12 @@ def summarise(jobs: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def to_markdown(table: pd.DataFrame) -> str:
+def to_markdown(table: pd.DataFrame, metrics: list[str] | None = None) -> str:
+    """Mean ± SD per configuration (all summarised metrics unless `metrics` names some)."""
     import pandas as pd
 
-    metrics = [c[: -len("_mean")] for c in table.columns if c.endswith("_mean")]
+    if metrics is None:
+        metrics = [c[: -len("_mean")] for c in table.columns if c.endswith("_mean")]
     lines = [
         "| configuration | seeds | " + " | ".join(metrics) + " |",
         "| --- | --- | " + " | ".join("---" for _ in metrics) + " |",
@@ -142,14 +172,34 @@ def figure(table: pd.DataFrame, path: Path) -> None:
     plt.close(fig)
 
 
-def run(args: argparse.Namespace) -> int:
+def _records(frame: pd.DataFrame) -> list[dict[str, object]]:
+    """JSON-safe records (NaN -> None)."""
+    import pandas as pd
+
+    clean = frame.astype(object).where(pd.notna(frame), None)
+    return [dict(r) for r in clean.to_dict(orient="records")]
+
+
+def write_summary(jobs: pd.DataFrame, out: Path, png: bool = True) -> pd.DataFrame:
+    """`summary.{csv,json,md}` (and `.png`) of the jobs into `out`; returns the table."""
     from preempt import io
 
-    out = args.out or args.sweep
-    table = summarise(load_jobs(args.sweep))
+    table = summarise(jobs)
     with io.atomic_path(out / "summary.csv") as tmp:
         table.to_csv(tmp, index=False)
+    keep = ["job", "config", "model", "seed", *(m for m in METRICS if m in jobs.columns)]
+    io.write_json(
+        out / "summary.json",
+        {"configurations": _records(table), "jobs": _records(jobs[keep])},
+    )
     io.write_text(out / "summary.md", to_markdown(table))
-    figure(table, out / "summary.png")
-    log.info("wrote %s/summary.{csv,md,png}: %d configurations", out, len(table))
+    if png:
+        figure(table, out / "summary.png")
+    log.info("wrote %s/summary.*: %d configurations, %d jobs", out, len(table), len(jobs))
+    return table
+
+
+def run(args: argparse.Namespace) -> int:
+    out = args.out or args.sweep[0]
+    write_summary(load_jobs(*args.sweep), out)
     return 0

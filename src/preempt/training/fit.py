@@ -174,6 +174,7 @@ def fit(
     best_epoch = int(state["epoch"]) + 1  # 1-based: epochs completed at the best checkpoint
     trainer.validate(lit, datamodule=dm, verbose=False)
     summary = dm.summary()
+    lit.val_attempt_ids = np.asarray(summary["val_attempt_ids"], dtype=np.int64)  # downstream
     epochs_run = int(trainer.current_epoch)
     metrics = {
         "model": mcfg["name"],
@@ -190,16 +191,45 @@ def fit(
     return _clean(metrics), lit
 
 
+#: what the training computes with (besides the network's own module): a checkpoint made
+#: by other code is not resumed
+_TRAINING_SOURCES = ("training/data.py", "training/module.py", "training/fit.py", "models/base.py")
+
+
+def code_fingerprint(target: str | None = None) -> str:
+    """SHA-256 of the sources that determine the training: data, module, fit, the model
+    base class and the module of the network class `target` (`model.net._target_`), so
+    that editing another model's module does not discard this model's checkpoints."""
+    import hashlib
+    import importlib.util
+
+    import preempt
+
+    root = Path(preempt.__file__).parent
+    files = [root / rel for rel in _TRAINING_SOURCES]
+    if target and "." in target:
+        spec = importlib.util.find_spec(target.rsplit(".", 1)[0])
+        if spec is not None and spec.origin:
+            files.append(Path(spec.origin))
+    digest = hashlib.sha256()
+    for f in files:
+        digest.update(f.name.encode() + b"\0" + f.read_bytes())
+    return digest.hexdigest()
+
+
 def run_fingerprint(params: dict[str, Any]) -> dict[str, Any]:
-    """What a checkpoint must have been trained with to be resumed: everything but the
-    epoch budget (extending `max_epochs` and resuming is legitimate)."""
-    train = {k: v for k, v in params["train"].items() if k != "resume"}
+    """What a checkpoint must have been trained with to be resumed: the same code and
+    everything but the epoch budget (extending `max_epochs` and resuming is legitimate)
+    and the downstream evaluation (`train.downstream`, which does not touch training)."""
+    skip = ("resume", "downstream")
+    train = {k: v for k, v in params["train"].items() if k not in skip}
     train["trainer"] = {k: v for k, v in train["trainer"].items() if k != "max_epochs"}
     return {
         "model": params["model"],
         "train": train,
         "window": params["data"]["window"],
         "seed": params["seed"],
+        "code": code_fingerprint(params["model"].get("net", {}).get("_target_")),
     }
 
 

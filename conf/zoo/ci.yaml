@@ -1,0 +1,23 @@
+# CI-sized zoo: a few training steps per model, a coarse rule grid, 40 verification attempts.
+defaults:
+  - default
+  - _self_
+name: ci
+budgets:
+  khanna_fcn:
+    train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 1, limit_train_batches: 2}}
+  gru:
+    model: {train_stride: 200, val_stride: 200, max_epochs: 1, decision_period: 50}
+    train: {max_attempts: 24, val_fraction: 0.25, trainer: {max_epochs: 1, limit_train_batches: 2}}
+  transformer:
+    model: {train_stride: 100, val_stride: 100, max_epochs: 1, decision_period: 50}
+    train: {max_attempts: 24, val_fraction: 0.25, trainer: {max_epochs: 1, limit_train_batches: 2}}
+  minirocket:
+    model: {train_stride: 200, val_stride: 200, decision_period: 50, net: {n_kernels: 84}}
+    train: {max_attempts: 24, val_fraction: 0.25}
+selection:
+  # from 0.8: a barely trained CI model at 0.5 can abort every success (Eq. 1 infinite)
+  thresholds: {start: 0.8, stop: 0.95, step: 0.05, extra: [0.99]}
+  start_offsets: [0, 50, 100]
+  folds: 3
+max_attempts: 40

@@ -1,0 +1,197 @@
+"""Fig. 4A: the simulated robot setup, annotated (hole plate, bearing, gripper, F/T frame).
+
+The paper's Fig. 4A is a photo of a UR5 with an OptoForce F/T sensor and a SmartHand.
+Our cell (`preempt.sim`) replaces the arm by a compliant x/y/z/rz drive carrying the
+gripper; the bearing is held above the hole at the start of an attempt. The image is an
+offscreen MuJoCo render from a free camera that shows the whole tool; each part is
+labelled with an arrow to its position projected into the image, and the F/T sensor's
+frame (the `ft` site whose force and torque the attempts record) is drawn as three
+arrows along its axes, so a reader can see which way F_x..T_z point (its z axis points
+down the tool, as on a downward-facing wrist sensor).
+
+Inputs: none (params `sim`, `seed`). Needs MUJOCO_GL=egl (or osmesa).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from preempt.figures.detector_traces import CHANNEL_COLOURS
+from preempt.figures.style import Style, save_figure
+
+__all__ = ["AXIS_COLOURS", "draw", "project", "render_setup"]
+
+#: pixels; the scene allows offscreen buffers up to 1280 x 960
+WIDTH, HEIGHT = 800, 960
+#: free camera: look-at (m), distance (m), azimuth and elevation (deg)
+CAMERA = {"lookat": (0.0, 0.0, 0.095), "distance": 0.46, "azimuth": -60.0, "elevation": -16.0}
+AXIS_LENGTH_M = 0.045
+#: F/T axes x, y, z: the channel colours of Fig. 5's force and torque traces
+AXIS_COLOURS = CHANNEL_COLOURS
+
+
+def project(points: np.ndarray, cameras: Any, width: int, height: int) -> np.ndarray:
+    """Pixel coordinates (N, 2) (column, row from the top) of world points (N, 3).
+
+    `cameras` are the two `mjvGLCamera` eyes of the scene MuJoCo rendered
+    (`renderer.scene.camera`): a mono render uses their mean, a perspective frustum at
+    `pos` looking along `forward` with `up`, whose horizontal extent follows the
+    image's aspect ratio (`frustum_width` 0). The eyes sit apart by the model's
+    interpupillary distance, so one eye alone is off by a few centimetres.
+    """
+    camera = cameras[0]
+    pos = np.mean([np.asarray(c.pos, dtype=float) for c in cameras], axis=0)
+    forward = np.mean([np.asarray(c.forward, dtype=float) for c in cameras], axis=0)
+    up = np.mean([np.asarray(c.up, dtype=float) for c in cameras], axis=0)
+    right = np.cross(forward, up)
+    d = np.atleast_2d(points) - pos
+    depth = d @ forward
+    if (depth <= 0).any():
+        raise ValueError("a point lies behind the camera")
+    near = float(camera.frustum_near)
+    top, bottom = float(camera.frustum_top), float(camera.frustum_bottom)
+    half_w = (top - bottom) / 2 * width / height
+    centre = float(camera.frustum_center)
+    x = (d @ right) * near / depth
+    y = (d @ up) * near / depth
+    col = (x - (centre - half_w)) / (2 * half_w) * width
+    row = (top - y) / (top - bottom) * height
+    return np.column_stack([col, row])
+
+
+def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+    """The render (H, W, 3) and the pixel positions of the labelled parts and F/T axes."""
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
+    import mujoco
+
+    from preempt.bt.robot import Pose
+    from preempt.figures.sequence import sim_config
+    from preempt.sim.attempt import wait
+    from preempt.sim.render import RenderUnavailableError
+    from preempt.sim.robot import SimRobot
+
+    cfg = sim_config(params)
+    robot = SimRobot(cfg, seed=int(params.get("seed", 0)), hole_offset=(0.0, 0.0))
+    sk = cfg.skill
+    robot.move_to(Pose(0.0, 0.0, sk.approach_height), speed=sk.approach_speed)
+    wait(robot, cfg.sensor.sample_period_s, 10.0)
+    try:
+        renderer = mujoco.Renderer(robot.model, height=HEIGHT, width=WIDTH)
+    except Exception as err:  # the GL backends raise assorted types
+        raise RenderUnavailableError(
+            f"MuJoCo offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}:"
+            f" {err}. Fix: MUJOCO_GL=egl (libEGL) or osmesa, set before MuJoCo is imported."
+        ) from err
+    try:
+        cam = mujoco.MjvCamera()
+        cam.type = mujoco.mjtCamera.mjCAMERA_FREE
+        cam.lookat[:] = CAMERA["lookat"]
+        cam.distance = CAMERA["distance"]
+        cam.azimuth = CAMERA["azimuth"]
+        cam.elevation = CAMERA["elevation"]
+        renderer.update_scene(robot.data, camera=cam)
+        image = renderer.render().copy()
+        gl_cams = list(renderer.scene.camera)
+        d, g = robot.data, cfg.geometry
+        ft = d.site("ft")
+        ft_pos = ft.xpos.copy()
+        ft_axes = ft.xmat.reshape(3, 3).T  # rows: the site's x, y, z axes in world
+        tcp = d.site("tcp").xpos.copy()
+        half = g.plate_size / 2
+        world = {
+            "bearing": tcp + np.array([g.bearing_radius, 0.0, g.bearing_height / 2]),
+            "finger": tcp + np.array([-(g.bearing_radius + 0.005), 0.0, g.bearing_height + 0.02]),
+            "plate": np.array([-half * 0.5, half * 0.7, 0.0]),
+            "hole": np.array([0.0, -g.hole_radius, 0.0]),
+            "ft": ft_pos,
+            **{f"ft_{a}": ft_pos + AXIS_LENGTH_M * ft_axes[k] for k, a in enumerate("xyz")},
+        }
+        pixels = {
+            k: project(np.asarray(v, float), gl_cams, WIDTH, HEIGHT)[0] for k, v in world.items()
+        }
+    finally:
+        renderer.close()
+    return image, pixels
+
+
+def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, style: Style) -> Any:
+    """The labelled figure (matplotlib Figure) for a render and its part positions."""
+    from matplotlib import patheffects
+
+    # a white rim keeps arrows and letters visible on the dark housing and the light floor
+    rim = patheffects.withStroke(linewidth=3.5, foreground="white")
+    g = cfg.geometry
+    fig, ax = style.figure(figsize=(6.6, 7.0))
+    ax.imshow(image, interpolation="antialiased")
+    ax.set_axis_off()
+    box = {"boxstyle": "round,pad=0.3", "facecolor": "white", "edgecolor": "0.3", "alpha": 0.95}
+    arrow = {"arrowstyle": "->", "color": "black", "lw": 1.0}
+    labels = {
+        "ft": (
+            "F/T sensor frame (site 'ft'),\n"
+            f"{g.sensor_to_tip * 1000:g} mm above the bearing's face",
+            (0.02, 0.16),
+        ),
+        "finger": ("gripper (fingers)", (0.70, 0.52)),
+        "bearing": (f"bearing, Ø {g.bearing_diameter * 1000:g} mm", (0.02, 0.74)),
+        "hole": (
+            f"hole, Ø {g.hole_radius * 2000:.1f} mm,\n{g.chamfer * 1000:g} mm chamfer",
+            (0.62, 0.68),
+        ),
+        "plate": ("hole plate (moves by the\nlateral pose noise)", (0.60, 0.90)),
+    }
+    h, w = image.shape[:2]
+    for key, (text, (fx, fy)) in labels.items():
+        note = ax.annotate(
+            text,
+            xy=tuple(pixels[key]),
+            xytext=(fx * w, fy * h),
+            fontsize=style.font_size - 1,
+            bbox=box,
+            arrowprops=arrow,
+            va="center",
+        )
+        note.arrow_patch.set_path_effects([rim])
+    origin = pixels["ft"]
+    for k, axis in enumerate("xyz"):
+        tip = pixels[f"ft_{axis}"]
+        ax.annotate(
+            "",
+            xy=tuple(tip),
+            xytext=tuple(origin),
+            arrowprops={"arrowstyle": "-|>", "color": AXIS_COLOURS[k], "lw": 2.2},
+        ).arrow_patch.set_path_effects([rim])
+        ax.text(
+            *(tip + (tip - origin) * 0.18),
+            axis,
+            color=AXIS_COLOURS[k],
+            fontsize=style.font_size + 1,
+            fontweight="bold",
+            ha="center",
+            va="center",
+            path_effects=[rim],
+        )
+    ax.set_title(
+        "Simulated cell: compliant x/y/z/rz drive (for the UR5),\n"
+        "gripper and F/T sensor (forces F_x..F_z, torques T_x..T_z in this frame)",
+        loc="left",
+        fontsize=style.font_size,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig4a_setup`: render the cell and label its parts."""
+    from preempt.figures.sequence import sim_config
+
+    del name, inputs  # one figure, no file inputs
+    image, pixels = render_setup(params)
+    return save_figure(annotate(image, pixels, sim_config(params), style), out, style)

@@ -1,0 +1,348 @@
+"""Closed loop in simulation: the paper's validation, with a detector trained on sim data.
+
+Why: the paper trains its detector on 250 reactive attempts, then measures reactive and
+preemptive episodes and compares them with Eq. 9 / Eq. 1. Here every step is simulated:
+
+1. a detector (params `model`, default the paper FCN; `train` with `max_epochs` capped
+   by `sim.closed_loop.max_epochs`) is fitted on the simulated training attempts of
+   stage `collect` (preprocessed in memory by the real `preempt.data.preprocess`);
+2. `sim.closed_loop.reactive_episodes` episodes run under the reactive policy with that
+   detector as the tree's classifier (`preempt.detect.online.OnlineDetector`): its first
+   decision per attempt is recorded, never acted on, which gives the confusion matrix
+   (TP, FN, TN, FP, NCS, NCF) and the timings MTS, MTF, MTN on independent attempts;
+3. `sim.closed_loop.preemptive_episodes` episodes run under the preemptive policy: a Neg
+   preempts the attempt and the episode restarts with new pose noise;
+4. measured makespans (sum of attempt times, samples x 20 ms, to the first success) are
+   set against Eq. 9 (reactive) and Eq. 1 (preemptive), printed and derived
+   (`preempt.makespan.formulas`, `preempt.detect.stage.eq1_prediction`), evaluated at
+   the reactive episodes' own rates and times.
+Episode seeds come from `sim.closed_loop.seed`, not the training data's.
+"""
+
+from __future__ import annotations
+
+import logging
+import tempfile
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from preempt.sim.collect import SimAttempt, plan_units, run_units
+from preempt.sim.config import SimConfig
+
+__all__ = ["DetectorFactory", "closed_loop", "episode_table", "predictions", "train_detector"]
+
+log = logging.getLogger(__name__)
+DT = 0.02  # the tree's tick = the F/T sample period
+
+
+@dataclass(frozen=True)
+class DetectorFactory:
+    """Builds one `OnlineDetector` per process from a model file (picklable)."""
+
+    model_path: Path
+    rule: Any  # preempt.detect.rule.DecisionRule
+    contact: Any  # preempt.data.contact.ContactRule
+
+    @classmethod
+    def from_params(cls, model_path: Path, params: dict[str, Any]) -> DetectorFactory:
+        from preempt.data.contact import ContactRule
+        from preempt.detect.rule import DecisionRule
+
+        rule = DecisionRule.from_params(params["detect"], window=int(params["data"]["window"]))
+        return cls(Path(model_path), rule, ContactRule.from_params(params["data"]))
+
+    def __call__(self) -> Any:
+        from preempt.detect.incremental import make_stepper
+        from preempt.detect.online import OnlineDetector
+        from preempt.detect.scorer import load_scorer
+
+        return OnlineDetector(make_stepper(load_scorer(self.model_path)), self.rule, self.contact)
+
+
+def train_detector(
+    params: dict[str, Any], raw: Path, out_dir: Path, max_epochs: int, progress: bool = False
+) -> dict[str, Any]:
+    """Fit the detector on raw/<training folder>; export model.pt into out_dir."""
+    from preempt import io
+    from preempt.data.preprocess import Settings, build_store
+    from preempt.training.fit import export, fit
+
+    data = params["data"]
+    settings = Settings.from_params(data)
+    training = settings.experiments["training"]
+    settings = replace(settings, experiments={"training": training}, workers=1)
+    store = build_store(raw, settings)
+    train = dict(params["train"])
+    train["trainer"] = dict(train["trainer"])
+    budget = train["trainer"].get("max_epochs") or max_epochs
+    train["trainer"]["max_epochs"] = min(int(budget), int(max_epochs))
+    train["resume"] = False
+    fit_params = {**params, "train": train}
+    with tempfile.TemporaryDirectory(prefix="sim-closed-loop-") as work:
+        metrics, lit = fit(fit_params, store, Path(work), live_dir=None, progress=progress)
+    with io.atomic_dir(out_dir) as tmp:
+        export(lit, fit_params, tmp)
+    metrics["training_attempts"] = len(store.attempts)
+    metrics["training_failure_rate"] = float(1.0 - store.attempts["success"].mean())
+    return metrics
+
+
+def episode_table(results: list[list[SimAttempt]], policy: str) -> pd.DataFrame:
+    """One row per episode: attempts, preemptions, makespan (samples x 20 ms)."""
+    return pd.DataFrame(
+        {
+            "policy": policy,
+            "episode": [r[0].unit for r in results],
+            "attempts": [len(r) for r in results],
+            "preempted": [sum(a.outcome == "preempted" for a in r) for r in results],
+            "succeeded": [r[-1].outcome == "success" for r in results],
+            "makespan_s": [round(sum(a.duration_s for a in r), 6) for r in results],
+        }
+    )
+
+
+def attempt_table(results: list[list[SimAttempt]], policy: str) -> pd.DataFrame:
+    """One row per attempt: outcome, the first decision and its time, peak P(failure)."""
+    rows = []
+    for r in results:
+        for a in r:
+            p = a.frame["p_failure"].to_numpy(dtype=float)
+            rows.append(
+                {
+                    "policy": policy,
+                    "episode": a.unit,
+                    "attempt": a.attempt,
+                    "label": a.label,
+                    "outcome": a.outcome,
+                    "decision": a.decision or "",
+                    "decision_time_s": a.decision_time_s,
+                    "duration_s": round(a.duration_s, 6),
+                    "peak_p_failure": float(np.nanmax(p)) if np.isfinite(p).any() else np.nan,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
+def confusion(results: list[list[SimAttempt]]) -> Any:
+    """The detector's confusion matrix and timings over the attempts of `results`."""
+    from preempt.detect.confusion import Confusion
+
+    flat = [a for r in results for a in r]
+    code = np.array([{"Pos": 1, "Neg": -1}.get(a.decision or "", 0) for a in flat])
+    # a decision on sample i is at (i + 1) x 20 ms (the "samples" convention)
+    t = np.array([np.nan if a.decision_time_s is None else a.decision_time_s + DT for a in flat])
+    return Confusion.from_decisions(
+        np.array([a.label == 1 for a in flat]),
+        code,
+        t,
+        np.array([a.duration_s for a in flat]),
+    )
+
+
+def predictions(reactive: Any) -> dict[str, Any]:
+    """Eq. 9 and Eq. 1 (printed and derived) at the reactive episodes' measured values."""
+    from preempt.detect.stage import eq1_prediction
+    from preempt.makespan.formulas import PAPER_STEP_S, eq9_printed, reactive_array
+
+    c = reactive.counts
+    n = reactive.attempts
+    p_s = (c["tp"] + c["fn"] + c["ncs"]) / n
+    out: dict[str, Any] = {"p_success": p_s, "mts_s": reactive.mts_s, "mtf_s": reactive.mtf_s}
+    if reactive.mts_s is not None and reactive.mtf_s is not None and p_s > 0:
+        out["eq9_printed_s"] = float(eq9_printed(p_s, 1 - p_s, reactive.mts_s, reactive.mtf_s))
+        out["eq9_derived_step1_s"] = float(
+            reactive_array(p_s, reactive.mts_s, reactive.mtf_s, PAPER_STEP_S)
+        )
+        out["eq9_derived_step0_s"] = float(reactive_array(p_s, reactive.mts_s, reactive.mtf_s, 0.0))
+    out["eq1"] = eq1_prediction(reactive)
+    return out
+
+
+def separability(results: list[list[SimAttempt]], levels: tuple[float, ...]) -> dict[str, Any]:
+    """How high the detector's P(failure) got on each attempt, by true outcome.
+
+    Why: a rule that never says Neg can mean a timid threshold or signals that do not
+    tell the outcomes apart; the fraction of failures (successes) whose P(failure) ever
+    exceeded each level shows which.
+    """
+    out: dict[str, Any] = {}
+    for name, want in (("failures", 0), ("successes", 1)):
+        peaks = []
+        for a in (a for r in results for a in r if a.label == want):
+            p = a.frame["p_failure"].to_numpy(dtype=float)
+            peaks.append(float(np.nanmax(p)) if np.isfinite(p).any() else np.nan)
+        x = np.array(peaks, dtype=float)
+        seen = x[np.isfinite(x)]
+        out[name] = {
+            "attempts": int(x.size),
+            "with_output": int(seen.size),
+            "max_p_failure_median": float(np.median(seen)) if seen.size else None,
+            "max_p_failure_max": float(seen.max()) if seen.size else None,
+            "fraction_above": {
+                f"{v:g}": float(np.mean(seen > v)) if seen.size else None for v in levels
+            },
+        }
+    return out
+
+
+def _stats(x: np.ndarray) -> dict[str, float]:
+    return {
+        "mean_s": float(np.mean(x)),
+        "sd_s": float(np.std(x)),
+        "median_s": float(np.median(x)),
+        "sem_s": float(np.std(x, ddof=1) / np.sqrt(len(x))) if len(x) > 1 else 0.0,
+    }
+
+
+def closed_loop(
+    params: dict[str, Any],
+    raw: Path,
+    model_dir: Path,
+    workers: int | None = None,
+    progress: bool = True,
+) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
+    """Train, run both policies, compare: (metrics, per-episode, per-attempt tables)."""
+    from scipy import stats
+
+    cfg = SimConfig.from_mapping(params["sim"])
+    cl = cfg.closed_loop
+    n_workers = cl.workers if workers is None else workers
+    t0 = time.perf_counter()
+    train_metrics = train_detector(params, raw, model_dir, cl.max_epochs, progress=False)
+    t_train = time.perf_counter() - t0
+    factory = DetectorFactory.from_params(model_dir / "model.pt", params)
+    units = plan_units(
+        {
+            "reactive": (cl.reactive_episodes, "reactive", True),
+            "preemptive": (cl.preemptive_episodes, "preemptive", True),
+        }
+    )
+    t1 = time.perf_counter()
+    results = run_units(cfg, units, cl.seed, n_workers, factory, "closed loop", progress)
+    t_run = time.perf_counter() - t1
+    reactive = [r for r in results if r[0].experiment == "reactive"]
+    preemptive = [r for r in results if r[0].experiment == "preemptive"]
+    table = pd.concat(
+        [episode_table(reactive, "reactive"), episode_table(preemptive, "preemptive")],
+        ignore_index=True,
+    )
+    conf_r = confusion(reactive)
+    conf_p = confusion(preemptive)
+    pred = predictions(conf_r)
+    span_r = table.loc[table.policy == "reactive", "makespan_s"].to_numpy()
+    span_p = table.loc[table.policy == "preemptive", "makespan_s"].to_numpy()
+    kw = stats.kruskal(span_r, span_p) if len(set(span_r) | set(span_p)) > 1 else None
+    sim_seconds = float(sum(a.duration_s for r in results for a in r))
+    metrics = {
+        "detector": {
+            "model": params["model"]["name"],
+            "train": {k: v for k, v in train_metrics.items() if not isinstance(v, list)},
+            "fit_wall_s": t_train,
+        },
+        "reactive": {
+            "episodes": len(reactive),
+            "makespan": _stats(span_r),
+            "confusion": conf_r.as_dict(),
+            "peak_p_failure": separability(reactive, (0.5, 0.7, 0.8, 0.9)),
+        },
+        "preemptive": {
+            "episodes": len(preemptive),
+            "makespan": _stats(span_p),
+            "attempts": int(table.loc[table.policy == "preemptive", "attempts"].sum()),
+            "preempted": int(table.loc[table.policy == "preemptive", "preempted"].sum()),
+            "live_confusion": conf_p.as_dict(),
+        },
+        "predictions": pred,
+        "saving_pct": float(100 * (1 - span_p.mean() / span_r.mean())),
+        "kruskal_p": None if kw is None else float(kw.pvalue),
+        "timing": {
+            "episodes_wall_s": t_run,
+            "simulated_s": sim_seconds,
+            "workers": n_workers,
+            "realtime_factor_per_worker": sim_seconds / max(t_run * n_workers, 1e-9),
+        },
+        "seeds": {"episodes": cl.seed, "training": params.get("seed", 0)},
+    }
+    attempts = pd.concat(
+        [attempt_table(reactive, "reactive"), attempt_table(preemptive, "preemptive")],
+        ignore_index=True,
+    )
+    return metrics, table, attempts
+
+
+def results_fragment(metrics: dict[str, Any]) -> Any:
+    """Rows for the results table (paper None: these are the simulation's own numbers)."""
+    from preempt.results import Fragment, Row
+
+    r, p, pred = metrics["reactive"], metrics["preemptive"], metrics["predictions"]
+    eq1 = pred["eq1"]
+    n_r, n_p = r["episodes"], p["episodes"]
+    candidates = [
+        (
+            "sim_reactive_makespan_s",
+            "Simulated reactive makespan (mean)",
+            r["makespan"]["mean_s"],
+            "s",
+            f"{n_r} simulated episodes; sum of attempt times to first success",
+        ),
+        (
+            "sim_preemptive_makespan_s",
+            "Simulated preemptive makespan (mean)",
+            p["makespan"]["mean_s"],
+            "s",
+            f"{n_p} simulated episodes with the detector trained on simulated data",
+        ),
+        (
+            "sim_eq9_predicted_s",
+            "Eq. 9 (derived, unit step) at the simulated reactive rates",
+            pred.get("eq9_derived_step1_s"),
+            "s",
+            "P_S, MTS, MTF of the simulated reactive attempts",
+        ),
+        (
+            "sim_eq1_predicted_s",
+            "Eq. 1 (derived, unit step) at the simulated confusion matrix",
+            eq1.get("derived_step1_s"),
+            "s",
+            "the detector's TP..NCF, MTS, MTF, MTN on the simulated reactive attempts",
+        ),
+        (
+            "sim_eq1_printed_s",
+            "Eq. 1 as printed at the simulated confusion matrix",
+            eq1.get("eq1_printed_s"),
+            "s",
+            "same inputs as sim_eq1_predicted_s",
+        ),
+        (
+            "sim_makespan_saving_pct",
+            "Simulated saving of preemption",
+            metrics["saving_pct"],
+            "%",
+            "1 - preemptive / reactive mean makespan",
+        ),
+        (
+            "sim_detector_p_tn",
+            "Simulated P_TN (reactive attempts)",
+            r["confusion"]["rates"]["tn"],
+            "fraction",
+            "joint probability over attempts",
+        ),
+        (
+            "sim_detector_p_fn",
+            "Simulated P_FN (reactive attempts)",
+            r["confusion"]["rates"]["fn"],
+            "fraction",
+            "joint probability over attempts",
+        ),
+    ]
+    rows = [
+        Row(id=i, quantity=q, paper=None, reproduced=float(v), unit=u, note=n)
+        for i, q, v, u, n in candidates
+        if v is not None and np.isfinite(v)
+    ]
+    return Fragment(rows=rows)

@@ -1,0 +1,147 @@
+"""What a trained detector buys downstream: the paper's rule and Eq. 1 on held-out attempts.
+
+Per-window and per-attempt AUCs say how well a network ranks windows; the paper's point
+is the makespan. So every training run (stage `train` and each Hydra job) also runs the
+trained detector with the paper's early-failure rule (params `detect`) on
+
+- the validation attempts (the held-out 20 % of the `training` experiment, the data the
+  best checkpoint was chosen on), keys `val_detect_*`, `val_eq1_*`: what the ablation
+  compares;
+- optionally the `detect.experiment` attempts (reactive verification), keys `test_*`:
+  the held-out *test* set, never used for training or selection; reported, not compared
+  on.
+
+From the decisions: the confusion counts (TP, FN, TN, FP, NCS, NCF), MTS, MTF, MTN, and
+Eq. 1's predicted preemptive makespan in the form of results row
+`eq1_predicted_preemptive_s` (the derived chain, unit step, `apply_validity=False`),
+beside the reactive makespan of the same attempts (derived Eq. 9, unit step) and the
+saving. The decisions and bookkeeping are `preempt.detect`'s (offline evaluation,
+confusion), the formulas `preempt.makespan.formulas`'; this module only glues them.
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+CELLS = ("tp", "fn", "tn", "fp", "ncs", "ncf")
+#: the downstream keys of one scope (prefix `val_` or `test_`), for tables
+KEYS = (
+    *(f"detect_{c}" for c in CELLS),
+    "detect_mts_s",
+    "detect_mtf_s",
+    "detect_mtn_s",
+    "eq1_preemptive_s",
+    "eq9_reactive_s",
+    "eq1_saving_pct",
+)
+
+
+def scorer_of(lit: Any) -> Any:
+    """The trained LightningModule as a `preempt.detect` scorer (normalisation included)."""
+    from preempt.detect.scorer import TorchScorer
+
+    mean = lit.channel_mean.detach().flatten().cpu().numpy()
+    std = lit.channel_std.detach().flatten().cpu().numpy()
+    return TorchScorer(lit.model, mean, std)
+
+
+def makespans(conf: Any) -> dict[str, float | None]:
+    """Eq. 1 (derived, unit step, no validity rule) and Eq. 9 (derived, unit step) from a
+    `preempt.detect.confusion.Confusion`; None where undefined (no success, no failure)."""
+    from preempt.makespan.formulas import PAPER_STEP_S, preemptive_array, reactive_array
+
+    if conf.mts_s is None or conf.mtf_s is None:
+        return {"eq1_preemptive_s": None, "eq9_reactive_s": None, "eq1_saving_pct": None}
+    r = conf.rates
+    mtn = conf.mtn_s if conf.mtn_s is not None else 0.0  # no Neg at all: its terms vanish
+    with np.errstate(divide="ignore", invalid="ignore"):
+        pre = float(
+            preemptive_array(
+                *(r[c] for c in CELLS),
+                conf.mts_s,
+                conf.mtf_s,
+                mtn,
+                step_s=PAPER_STEP_S,
+                apply_validity=False,
+            )
+        )
+        rea = float(reactive_array(r["tp"] + r["fn"] + r["ncs"], conf.mts_s, conf.mtf_s))
+    pre_ok = np.isfinite(pre) and pre > 0
+    rea_ok = np.isfinite(rea) and rea > 0
+    return {
+        "eq1_preemptive_s": pre if pre_ok else None,
+        "eq9_reactive_s": rea if rea_ok else None,
+        "eq1_saving_pct": 100.0 * (rea - pre) / rea if pre_ok and rea_ok else None,
+    }
+
+
+def evaluate_set(
+    params: dict[str, Any], store: Any, scorer: Any, attempt_ids: np.ndarray, prefix: str
+) -> dict[str, Any]:
+    """Rule decisions on `attempt_ids` -> flat `<prefix>detect_*` / `<prefix>eq1_*` metrics."""
+    from preempt.detect.confusion import Confusion
+    from preempt.detect.offline import decide
+    from preempt.detect.rule import DecisionRule
+
+    rule = DecisionRule.from_params(params["detect"], window=int(params["data"]["window"]))
+    time_source = str(params["stats"]["time_source"])
+    dt = float(params["data"]["sample_period_s"])
+    frame = decide(store, np.asarray(attempt_ids, dtype=np.int64), scorer, rule, time_source, dt)
+    conf = Confusion.from_frame(frame)
+    out: dict[str, Any] = {f"{prefix}detect_attempts": conf.attempts}
+    out |= {f"{prefix}detect_{c}": conf.counts[c] for c in CELLS}
+    out |= {
+        f"{prefix}detect_mts_s": conf.mts_s,
+        f"{prefix}detect_mtf_s": conf.mtf_s,
+        f"{prefix}detect_mtn_s": conf.mtn_s,
+    }
+    out |= {f"{prefix}{k}": v for k, v in makespans(conf).items()}
+    return out
+
+
+def evaluate(
+    params: dict[str, Any], store: Any, lit: Any, val_attempt_ids: np.ndarray
+) -> dict[str, Any]:
+    """Downstream metrics of a trained torch detector (see the module docstring).
+
+    `train.downstream` (absent = both on): `validation` and `test` switch the two sets.
+    Models that validate on strided windows (the recurrent and transformer rivals) are
+    skipped: the rule needs every stride-1 window, which they do not compute cheaply.
+    """
+    cfg = params["train"].get("downstream") or {}
+    stride = int(params["model"].get("val_stride", 1) or 1)
+    if stride != 1:
+        log.info(
+            "downstream: %s validates at stride %d; rule not run", params["model"]["name"], stride
+        )
+        return {}
+    scorer = scorer_of(lit)
+    det = params["detect"]
+    out: dict[str, Any] = {
+        "detect_threshold": float(det["threshold"]),
+        "detect_inclusive": bool(det["inclusive"]),
+    }
+    if cfg.get("validation", True):
+        out |= evaluate_set(params, store, scorer, val_attempt_ids, "val_")
+    if cfg.get("test", True):
+        experiment = str(det.get("experiment", "reactive"))
+        out["test_experiment"] = experiment  # held out: never used for training or selection
+        out |= evaluate_set(params, store, scorer, store.ids(experiment), "test_")
+    log.info(
+        "downstream (rule P > %s): validation Eq. 1 %s s (Eq. 9 %s s); test (%s) Eq. 1 %s s",
+        det["threshold"],
+        _fmt(out.get("val_eq1_preemptive_s")),
+        _fmt(out.get("val_eq9_reactive_s")),
+        out.get("test_experiment", "-"),
+        _fmt(out.get("test_eq1_preemptive_s")),
+    )
+    return out
+
+
+def _fmt(x: float | None) -> str:
+    return "—" if x is None else f"{x:.4g}"

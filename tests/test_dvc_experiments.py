@@ -1,0 +1,91 @@
+"""DVC experiments on the real data (from the mirror), CI-sized, in a throw-away copy.
+
+`dvc exp run -S train=ci -S model=khanna_fcn train` recomposes params.yaml through DVC's
+Hydra integration and retrains (the target `train`: fetch, preprocess and train only, to
+keep it short); `dvc exp run --queue -S 'model=paper_fcn,khanna_fcn' -S train=ci train`
+queues one experiment per model and `dvc queue start -j 2` runs them. Skipped without the
+mirror; CI has it.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+import yaml
+from pipeline_copy import copy_project, run_dvc
+
+pytestmark = [pytest.mark.realdata, pytest.mark.slow]
+
+PAPER_FCN, KHANNA_FCN = 63992, 34792  # parameters (tests/models pin both)
+
+
+@pytest.fixture(scope="module")
+def repo(tmp_path_factory: pytest.TempPathFactory, mirror: Path) -> Path:
+    return copy_project(tmp_path_factory.mktemp("project"))
+
+
+def _dvc(repo: Path, mirror: Path, *args: str, timeout: float = 600) -> str:
+    done = run_dvc(repo, *args, env={"PREEMPT_DATA_MIRROR": str(mirror)}, timeout=timeout)
+    assert done.returncode == 0, (
+        f"dvc {' '.join(args)}:\n{done.stdout[-3000:]}{done.stderr[-3000:]}"
+    )
+    return done.stdout
+
+
+def _experiments(repo: Path, mirror: Path) -> list[dict[str, Any]]:
+    """Every experiment row of `dvc exp show --json` (not the baseline): name, params, metrics."""
+    shown = json.loads(_dvc(repo, mirror, "exp", "show", "--json"))
+    rows = []
+    for commit in shown:
+        for exp in commit.get("experiments") or []:
+            for rev in exp.get("revs") or []:
+                data = rev.get("data") or {}
+                params = (data.get("params") or {}).get("params.yaml", {}).get("data", {})
+                metrics = (data.get("metrics") or {}).get("metrics/train.json", {}).get("data", {})
+                rows.append({"name": rev.get("name"), "params": params, "metrics": metrics})
+    return rows
+
+
+def test_exp_run_switches_the_model_through_hydra(repo: Path, mirror: Path) -> None:
+    committed = json.loads((repo / "metrics/train.json").read_text())  # the paper's run
+    _dvc(repo, mirror, "exp", "run", "-S", "train=ci", "-S", "model=khanna_fcn", "train")
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    assert params["model"]["name"] == "khanna_fcn" and params["train"]["name"] == "ci"
+    metrics = json.loads((repo / "metrics/train.json").read_text())
+    assert metrics["model"] == "khanna_fcn" and metrics["parameters"] == KHANNA_FCN
+    assert metrics["train"] == "ci" and metrics["epochs"] == 2
+    assert metrics["val_loss"] != committed["val_loss"]
+    assert metrics["val_eq1_preemptive_s"] > 0  # the downstream makespan is in the metrics
+    exps = _experiments(repo, mirror)
+    assert [e["metrics"]["parameters"] for e in exps] == [KHANNA_FCN]
+    assert exps[0]["params"]["model"]["name"] == "khanna_fcn"
+
+
+def test_queue_runs_one_experiment_per_model(repo: Path, mirror: Path) -> None:
+    before = len(_experiments(repo, mirror))
+    _dvc(
+        repo,
+        mirror,
+        "exp", "run", "--queue", "-S", "model=paper_fcn,khanna_fcn", "-S", "train=ci", "train",
+    )  # fmt: skip
+    _dvc(repo, mirror, "queue", "start", "-j", "2")
+    deadline = time.monotonic() + 420
+    while True:
+        status = _dvc(repo, mirror, "queue", "status")
+        if "Queued" not in status and "Running" not in status:
+            break
+        assert time.monotonic() < deadline, status
+        time.sleep(5)
+    assert status.count("Success") == 2, status
+    exps = _experiments(repo, mirror)
+    assert len(exps) == before + 2
+    new = [e for e in exps if e["params"]["train"]["name"] == "ci"]
+    by_model = {e["params"]["model"]["name"]: e["metrics"] for e in new}
+    assert {"paper_fcn", "khanna_fcn"} <= set(by_model)
+    assert by_model["paper_fcn"]["parameters"] == PAPER_FCN
+    assert by_model["khanna_fcn"]["parameters"] == KHANNA_FCN
+    assert by_model["paper_fcn"]["val_loss"] != by_model["khanna_fcn"]["val_loss"]

@@ -1,0 +1,113 @@
+"""The zoo end to end on a tiny store: zoo-train, then the zoo stage and its outputs."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from preempt import config
+from preempt.cli import main
+from preempt.data.store import Store
+from preempt.results import Fragment
+
+OVERRIDES = [
+    "zoo=ci",
+    "train=ci",
+    "train.max_attempts=null",
+    "train.threads=1",
+    "train.segment=1024",
+    "train.attempts_per_step=2",
+    "train.trainer.limit_train_batches=2",
+    "zoo.models=[paper_fcn,khanna_fcn,minirocket]",
+]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
+    root = tmp_path_factory.mktemp("zoo_run")
+    params = config.compose(OVERRIDES)
+    (root / "params.yaml").write_text(config.dump_params(params))
+    p = ["--params", str(root / "params.yaml"), "--store", str(store_dir), "--no-progress"]
+    assert main(["train", *p, "--out", str(root / "models"), "--work-dir", str(root / "ckpt"),
+                 "--metrics", str(root / "train.json"), "--live-dir", str(root / "live"),
+                 "--results", str(root / "train_frag.json")]) == 0  # fmt: skip
+    for name in ("khanna_fcn", "minirocket"):
+        args = ["zoo-train", name, *p, "--out", str(root / "zoo" / name)]
+        assert main([*args, "--metrics", str(root / f"{name}.json")]) == 0
+    assert (root / "zoo" / "minirocket" / "model.npz").is_file()
+    assert (root / "zoo" / "khanna_fcn" / "model.pt").is_file()
+    out = ["--out", str(root / "zoo.json"), "--table", str(root / "zoo.csv")]
+    out += ["--curves", str(root / "curves.json"), "--results", str(root / "frag.json")]
+    stats = ["--experiment-stats", str(root / "missing.json")]  # measured makespan optional
+    zoo = ["zoo", *p, "--train-model", str(root / "models"), "--zoo-dir", str(root / "zoo")]
+    assert main([*zoo, *stats, *out]) == 0
+    return root
+
+
+def test_zoo_outputs(run_dir: Path) -> None:
+    metrics = json.loads((run_dir / "zoo.json").read_text())
+    assert set(metrics["models"]) == {"paper_fcn", "khanna_fcn", "minirocket"}
+    rows = list(csv.DictReader((run_dir / "zoo.csv").open()))
+    assert [(r["model"], r["rule"]) for r in rows] == [
+        (m, rule) for m in ("paper_fcn", "khanna_fcn", "minirocket") for rule in ("paper", "cv")
+    ]
+    for name, entry in metrics["models"].items():
+        for rule in ("paper_rule", "cv_rule"):
+            ver = entry[rule]["verification"]
+            assert sum(ver["counts"].values()) == ver["attempts"] == 8
+        assert entry["decision_period"] == (50 if name == "minirocket" else 1)
+    scored = [float(r["training_score_s"]) for r in rows if r["training_score_s"]]
+    assert metrics["best"]["training_score_s"] == pytest.approx(min(scored))
+    frag = Fragment.read(run_dir / "frag.json")
+    ids = [r.id for r in frag.rows]
+    assert ids == [
+        "best_detector",
+        "best_eq1_predicted_preemptive_s",
+        "optimised_threshold",
+        "eq1_optimised_preemptive_s",
+    ]
+    assert all(isinstance(r.reproduced, int | float) for r in frag.rows)
+    curves = json.loads((run_dir / "curves.json").read_text())
+    c = curves["models"]["paper_fcn"]["curves"]
+    assert len(c["thresholds"]) == len(c["verification_offset0_s"]) == len(c["training_cv_s"])
+
+
+def test_paper_rule_equals_the_detect_stage(run_dir: Path, store_dir: Path) -> None:
+    """The zoo's paper-rule numbers are what the detector's offline path gives."""
+    from preempt.detect.confusion import Confusion
+    from preempt.detect.offline import decide
+    from preempt.detect.rule import DecisionRule
+    from preempt.detect.scorer import load_scorer
+
+    params = config.load_params(run_dir / "params.yaml")
+    store = Store.load(store_dir)
+    rule = DecisionRule.from_params(params["detect"], window=350)
+    frame = decide(store, store.ids("reactive"), load_scorer(run_dir / "models"), rule)
+    conf = Confusion.from_frame(frame)
+    entry = json.loads((run_dir / "zoo.json").read_text())["models"]["paper_fcn"]
+    ver = entry["paper_rule"]["verification"]
+    assert ver["counts"] == conf.counts
+    assert ver["mtn_s"] == conf.mtn_s
+    assert np.isclose(ver["mts_s"], conf.mts_s)
+
+
+def test_figure_draws_from_the_zoo_curves(run_dir: Path, tmp_path: Path) -> None:
+    from preempt.figures.style import Style
+    from preempt.figures.threshold import draw
+
+    detect = tmp_path / "detect.json"
+    detect.write_text(json.dumps({"bounds": {"reactive_s": 100.0, "oracle_s": 40.0}}))
+    written = draw(
+        "fig_threshold",
+        {"curves": run_dir / "curves.json", "detect": detect},
+        tmp_path / "fig",
+        Style(),
+        {},
+    )
+    assert written["png"].stat().st_size > 10_000
+    again = draw("fig_threshold", {"curves": run_dir / "curves.json"}, tmp_path / "b", Style(), {})
+    assert again["png"].is_file()
