@@ -76,7 +76,12 @@ stages:
       - train
       - data.window
       - data.sample_period_s
-      - detect
+      - detect.threshold
+      - detect.inclusive
+      - detect.window
+      - detect.start
+      - detect.start_offset_samples
+      - detect.experiment
       - stats.time_source
       - seed
     outs:
@@ -120,7 +125,12 @@ stages:
       - conf/hydra
     params:
       - ablation
-      - detect
+      - detect.threshold
+      - detect.inclusive
+      - detect.window
+      - detect.start
+      - detect.start_offset_samples
+      - detect.experiment
       - stats.time_source
       - data.window
       - data.sample_period_s

@@ -132,6 +132,7 @@ def test_every_row_reproduced(repro: Path) -> None:
         "replay_makespan_mean_s",
         "oracle_makespan_s",
         "eq1_authors_detector_s",
+        "authors_first_output_after_contact_s",
         "best_detector",
         "best_eq1_predicted_preemptive_s",
         "optimised_threshold",

@@ -26,6 +26,7 @@ PRINTED: dict[str, tuple[float, str]] = {
         "not printed in the paper: the authors' released implementation, 63,992 parameters",
     ),
     "sample_period_ms": (20.0, "Methods, early failure identification: dt = 20 ms (50 Hz)"),
+    "prediction_start_s": (7.0, "Methods: assessing begins at t = 7.0 s (Fig. 5 caption: 7500 ms)"),
 }
 
 

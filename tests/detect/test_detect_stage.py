@@ -174,5 +174,14 @@ def test_stage_without_model_reconstructs_the_authors_detector(
     argv += ["--experiment-stats", str(tmp_path / "none.json"), "--no-progress"]
     assert main(argv) == 0
     ids = [r.id for r in Fragment.read(results).rows]
-    assert ids == ["authors_detector_mtn_s"]
-    assert "held_out" not in json.loads(out.read_text())
+    assert ids == ["authors_detector_mtn_s", "authors_first_output_after_contact_s"]
+    metrics = json.loads(out.read_text())
+    assert "held_out" not in metrics
+    # the lag is measured on the store: first live output minus contact index
+    authors = metrics["authors_detector"]
+    attempts = synthetic_store.attempts
+    rec = attempts[
+        (attempts["experiment"] == "preemptive") & (attempts["detector_first_index"] >= 0)
+    ]
+    lag = (rec["detector_first_index"] - rec["contact_index"])[rec["contact_index"] >= 0]
+    assert authors["first_output_after_contact_samples"] == float(lag.median())

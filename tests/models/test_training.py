@@ -88,6 +88,31 @@ def test_interrupted_run_resumes_from_last_checkpoint(store: Store, tmp_path: Pa
     assert all(torch.equal(w_straight[k], w_resumed[k]) for k in w_straight)
 
 
+def test_last_checkpoint_is_the_last_epoch_not_the_best(store: Store, tmp_path: Path) -> None:
+    """The best epoch is the first here (monitoring the *highest* validation loss), so a
+    `last.ckpt` refreshed only on a new best would hold epoch 0 and a resume would redo
+    everything after it."""
+    params = tiny_params("khanna_fcn", "train.trainer.max_epochs=3", "train.monitor_mode=max")
+    fit(params, store, tmp_path, progress=False)
+    load = {"map_location": "cpu", "weights_only": True}
+    best = torch.load(tmp_path / "checkpoints" / "best.ckpt", **load)
+    last = torch.load(tmp_path / "checkpoints" / "last.ckpt", **load)
+    assert last["epoch"] == 2 and best["epoch"] < last["epoch"]
+    metrics, _ = fit(params, store, tmp_path, progress=False)  # a rerun only resumes
+    assert metrics["global_steps"] == 9
+
+
+def test_export_is_byte_reproducible(store: Store, tmp_path: Path) -> None:
+    _, lit = fit(tiny_params("khanna_fcn", "train.trainer.max_epochs=1"), store, tmp_path / "w")
+    params = tiny_params("khanna_fcn")
+    (tmp_path / "a").mkdir()
+    (tmp_path / "b").mkdir()
+    export(lit, params, tmp_path / "a")
+    export(lit, params, tmp_path / "b")
+    for name in ("model.pt", "detector.onnx"):
+        assert (tmp_path / "a" / name).read_bytes() == (tmp_path / "b" / name).read_bytes()
+
+
 def test_checkpoints_of_other_parameters_are_not_resumed(store: Store, tmp_path: Path) -> None:
     fit(tiny_params("khanna_fcn", "train.trainer.max_epochs=1"), store, tmp_path, progress=False)
     metrics, _ = fit(tiny_params("paper_fcn"), store, tmp_path, progress=False)

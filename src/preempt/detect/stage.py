@@ -20,9 +20,14 @@ import argparse
 import json
 import logging
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from preempt.paths import PARAMS_FILE, RESULTS_FRAGMENT_DIR, STORE_DIR
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from preempt.data.store import Store
 
 log = logging.getLogger(__name__)
 
@@ -186,7 +191,11 @@ def evaluate(
 
     rec_ids = store.ids(recorded_exp)
     rec = reconstruct(store, rec_ids, rule, time_source, dt)
-    metrics["authors_detector"] = {"experiment": recorded_exp, **summary(rec)}
+    metrics["authors_detector"] = {
+        "experiment": recorded_exp,
+        **summary(rec),
+        **_first_output_after_contact(store, rec, dt),
+    }
     tables.append(rec.assign(source="authors", set=recorded_exp, in_sample=False))
 
     conf = held = None
@@ -346,6 +355,21 @@ def results_fragment(metrics: dict[str, Any], conf: Any | None) -> Any:
             f"{printed('mtn_s')} s is compared in row mtn_s",
         )
     )
+    if authors.get("first_output_after_contact_s") is not None:
+        rows.append(
+            Row(
+                "authors_first_output_after_contact_s",
+                "the authors' detector: first live output after first contact (median)",
+                printed("prediction_start_s"),
+                authors["first_output_after_contact_s"],
+                "s",
+                f"{authors['experiment']}: median "
+                f"{authors['first_output_after_contact_samples']:.0f} samples from our contact "
+                "index to the recorded detector's first output, over "
+                f"{authors['attempts_with_output_and_contact']} attempts with both; the text says "
+                "7.0 s (one 350-sample window), the caption of Fig. 5 7.5 s",
+            )
+        )
     if conf is not None:
         agree = metrics["agreement"]["aligned_to_recorded_start"]
         rows.append(
@@ -367,9 +391,28 @@ def results_fragment(metrics: dict[str, Any], conf: Any | None) -> Any:
         f"rule on {authors['experiment']}: MTN {_s(authors['mtn_s'])} s, preempted "
         f"{_s(authors['preempted_fraction'])}, non-classified "
         f"{_s(authors['non_classified_fraction'])} of attempts; its first output follows "
-        "our contact index by ~457 samples, not the 350 of the paper's text.",
+        f"our contact index by {_s(authors.get('first_output_after_contact_samples'))} samples "
+        "(median), not the 350 of the paper's text.",
     )
     return Fragment(rows=rows, sections=[section])
+
+
+def _first_output_after_contact(store: Store, rec: pd.DataFrame, dt: float) -> dict[str, Any]:
+    """How long after first contact the robot's detector spoke first (median), which
+    says where its first window began; the paper gives 7.0 s in the text, 7.5 s in a caption."""
+    import numpy as np
+
+    contact = store.attempts["contact_index"].to_numpy()[rec["attempt_id"].to_numpy()]
+    first = rec["first_output_index"].to_numpy()
+    both = (first >= 0) & (contact >= 0)
+    if not both.any():
+        return {"first_output_after_contact_samples": None, "first_output_after_contact_s": None}
+    lag = float(np.median(first[both] - contact[both]))
+    return {
+        "first_output_after_contact_samples": lag,
+        "first_output_after_contact_s": lag * dt,
+        "attempts_with_output_and_contact": int(both.sum()),
+    }
 
 
 def _pct(x: float | None, ref: float | None) -> str:

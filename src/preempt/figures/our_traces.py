@@ -38,7 +38,7 @@ import numpy as np
 import pandas as pd
 
 from preempt.figures.detector_traces import CHANNEL_COLOURS
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
 __all__ = ["CELLS", "FALLBACK", "Trace", "draw", "make", "pick", "trace"]
 
@@ -251,9 +251,7 @@ def draw(
     from preempt.detect.rule import DecisionRule
     from preempt.detect.scorer import load_scorer
 
-    missing = [k for k in ("store", "model", "decisions") if k not in inputs]
-    if missing:
-        raise FigureInputError(f"{name}: needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+    require_inputs(name, inputs, "store", "model", "decisions")
     window = int(config.section(params, "data", "window"))
     rule = DecisionRule.from_params(dict(config.section(params, "detect")), window=window)
     row = pick(pd.read_csv(inputs["decisions"]), name)

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
 
 def make(
@@ -108,10 +108,7 @@ def draw(
     """`preempt figure fig_sim_calibration --input calibration=... --input table=...`."""
     from preempt.paper import PRINTED
 
-    del name
-    missing = [k for k in ("calibration", "table") if k not in inputs]
-    if missing:
-        raise FigureInputError(f"needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+    require_inputs(name, inputs, "calibration", "table")
     summary = json.loads(Path(inputs["calibration"]).read_text())
     table = pd.read_csv(inputs["table"])
     lateral_mm = float(params.get("sim", {}).get("lateral_sd", 0.000875)) * 1e3

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
 POLICIES = ("reactive", "preemptive")
 
@@ -118,10 +118,7 @@ def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig_sim_closed_loop --input episodes=... --input metrics=...`."""
-    del name
-    missing = [k for k in ("episodes", "metrics") if k not in inputs]
-    if missing:
-        raise FigureInputError(f"needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+    require_inputs(name, inputs, "episodes", "metrics")
     table = pd.read_csv(inputs["episodes"])
     metrics = json.loads(Path(inputs["metrics"]).read_text())
     attempts = pd.read_csv(inputs["attempts"]) if "attempts" in inputs else None

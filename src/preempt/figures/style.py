@@ -90,6 +90,13 @@ class FigureInputError(ValueError):
     """A figure's input is missing or not what the figure expects (names file and fix)."""
 
 
+def require_inputs(name: str, inputs: Mapping[str, Path], *keys: str) -> None:
+    """Refuse a `draw` call lacking any of `keys` among its `--input KEY=PATH` pairs."""
+    missing = [k for k in keys if k not in inputs]
+    if missing:
+        raise FigureInputError(f"{name}: needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+
+
 @dataclass(frozen=True)
 class Style:
     """Colours, fonts and output settings of every figure (config group `figures`)."""

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from preempt.figures.style import OKABE_ITO, FigureInputError, Style, save_figure
+from preempt.figures.style import OKABE_ITO, FigureInputError, Style, require_inputs, save_figure
 
 __all__ = ["SERIES", "draw", "make", "per_epoch"]
 
@@ -109,10 +109,7 @@ def draw(
     """`preempt figure fig_training_curves`: inputs `plots`, `train`."""
     from preempt import config
 
-    del name
-    missing = [k for k in ("plots", "train") if k not in inputs]
-    if missing:
-        raise FigureInputError(f"needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+    require_inputs(name, inputs, "plots", "train")
     summary = json.loads(Path(inputs["train"]).read_text())
     try:
         epochs, best_epoch = int(summary["epochs"]), int(summary["best_epoch"])

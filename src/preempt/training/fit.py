@@ -123,10 +123,15 @@ def fit(
         filename="best",
         monitor=tcfg["monitor"],
         mode=tcfg["monitor_mode"],
-        save_last=True,
         enable_version_counter=False,
     )
-    callbacks: list[Any] = [checkpoint]
+    # A second, unmonitored checkpoint rewritten after every epoch: `save_last` of the
+    # monitored one is refreshed only on a new best, so a resumed run would restart from
+    # the best epoch instead of the last one (same weights in the end, hours later).
+    latest = ModelCheckpoint(
+        dirpath=ckpt_dir, filename="last", monitor=None, save_top_k=1, enable_version_counter=False
+    )
+    callbacks: list[Any] = [checkpoint, latest]
     if progress:
         callbacks.append(TQDMProgressBar(refresh_rate=10))
     if tcfg.get("early_stopping_patience"):
@@ -298,6 +303,8 @@ def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[st
 def export(lit: Any, params: dict[str, Any], out_dir: Path) -> list[Path]:
     """Write `model.pt` (weights + config, loadable with weights_only=True) and
     `detector.onnx` (raw windows (N, 6, window) -> [P(success), P(failure)])."""
+    from io import BytesIO
+
     import torch
 
     from preempt import io
@@ -305,8 +312,12 @@ def export(lit: Any, params: dict[str, Any], out_dir: Path) -> list[Path]:
     written: list[Path] = []
     det = lit.detector()
     model_pt = out_dir / "model.pt"
+    # Through memory: saved to a path, torch names the archive's records after the file
+    # (here a random temporary name), so equal weights would give different bytes.
+    buffer = BytesIO()
+    torch.save({"state_dict": det.state_dict(), "model": params["model"]}, buffer)
     with io.atomic_path(model_pt) as tmp:
-        torch.save({"state_dict": det.state_dict(), "model": params["model"]}, tmp)
+        tmp.write_bytes(buffer.getvalue())
     written.append(model_pt)
     onnx_path = out_dir / "detector.onnx"
     window = int(params["data"]["window"])
