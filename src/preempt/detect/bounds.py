@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt.detect.confusion import CELLS, cells
 from preempt.detect.rule import NEG, NONE, POS
 from preempt.makespan.formulas import (
     PAPER_STEP_S,
@@ -155,21 +156,13 @@ def ours_arrays(
 ) -> dict[str, np.ndarray]:
     """Eq. 9 (each form) and Eq. 1 (each form, our detector) under attempt weights `w`."""
     s = np.asarray(success, dtype=bool)
-    c = np.asarray(code)
+    cell = cells(s, code)
     total = w.sum(axis=1)
-    cells = {
-        "tp": s & (c == POS),
-        "fn": s & (c == NEG),
-        "tn": ~s & (c == NEG),
-        "fp": ~s & (c == POS),
-        "ncs": s & (c == NONE),
-        "ncf": ~s & (c == NONE),
-    }
-    r = {k: (w @ m.astype(np.float64)) / total for k, m in cells.items()}
+    r = {k: (w @ (cell == k).astype(np.float64)) / total for k in CELLS}
     p_s = (w @ s.astype(np.float64)) / total
     mts = _weighted_mean(w, s, dur_s)
     mtf = _weighted_mean(w, ~s, dur_s)
-    mtn = np.nan_to_num(_weighted_mean(w, c == NEG, np.nan_to_num(decision_s)))
+    mtn = np.nan_to_num(_weighted_mean(w, np.asarray(code) == NEG, np.nan_to_num(decision_s)))
     args = (r["tp"], r["fn"], r["tn"], r["fp"], r["ncs"], r["ncf"], mts, mtf, mtn)
     with np.errstate(divide="ignore", invalid="ignore"):
         return {
