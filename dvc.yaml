@@ -14,12 +14,15 @@ stages:
     outs:
       - data/raw
 
-  # ${dataset.raw}/${dataset.store}: conf/dataset (real: data/raw -> data/store; `-S
-  # dataset=sim`: stage collect's data/sim/raw -> data/sim/store)
+  # Which attempts: conf/dataset. real: the download data/raw -> data/store; `-S
+  # dataset=sim`: the simulated cell's training and reactive attempts (stage collect,
+  # data/sim/raw) and its preemptive episodes (stage collect_preemptive) ->
+  # data/sim/store, which every stage below reads as ${dataset.store}.
   preprocess:
-    cmd: preempt preprocess --raw ${dataset.raw} --out ${dataset.store}
+    cmd: preempt preprocess --raw ${dataset.raw} ${dataset.preemptive_raw} --out ${dataset.store}
     deps:
       - ${dataset.raw}
+      - ${dataset.preemptive_raw}
       - src/preempt/data/cli_preprocess.py
       - src/preempt/data/preprocess.py
       - src/preempt/data/validate.py
@@ -34,10 +37,10 @@ stages:
       - ${dataset.store}
 
   experiment_stats:
-    cmd: preempt experiment-stats --store data/store --out metrics/experiment_stats.json
+    cmd: preempt experiment-stats --store ${dataset.store} --out metrics/experiment_stats.json
       --results metrics/results/experiment_stats.json
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/stats.py
       - src/preempt/paper.py
       - src/preempt/data/episodes.py
@@ -56,11 +59,11 @@ stages:
   # model=gru` or `-S train=ci` for others). Lightning checkpoints persist in
   # checkpoints/train so an interrupted run resumes from last.ckpt.
   train:
-    cmd: preempt train --store data/store --out models --work-dir checkpoints/train
+    cmd: preempt train --store ${dataset.store} --out models --work-dir checkpoints/train
       --metrics metrics/train.json --live-dir metrics/train_live
       --results metrics/results/train.json
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/train.py
       - src/preempt/training
       - src/preempt/models
@@ -105,10 +108,10 @@ stages:
   # downstream makespan included) in metrics/ablation; paired comparisons as results rows.
   # The jobs compose conf/ (hence the conf deps); params ablation/detect are passed to them.
   ablation:
-    cmd: preempt train-ablation --store data/store --runs runs/ablation --out metrics/ablation
+    cmd: preempt train-ablation --store ${dataset.store} --runs runs/ablation --out metrics/ablation
       --results metrics/results/ablation.json
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/train.py
       - src/preempt/training
       - src/preempt/models
@@ -176,12 +179,12 @@ stages:
   # the held-out reactive experiment (and in-sample on training); the authors' recorded
   # detector reconstructed on the preemptive one; Eq. 1 from our confusion matrix.
   detect:
-    cmd: preempt detect --store data/store --model models/model.pt
+    cmd: preempt detect --store ${dataset.store} --model models/model.pt
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json
       --results metrics/results/detect.json --decisions metrics/detect_decisions.csv
       --operating-point metrics/detect_operating_point.json --no-progress
     deps:
-      - data/store
+      - ${dataset.store}
       - models
       - metrics/experiment_stats.json
       - src/preempt/detect
@@ -212,10 +215,10 @@ stages:
   zoo_train:
     foreach: [khanna_fcn, gru, transformer, minirocket]
     do:
-      cmd: preempt zoo-train ${item} --store data/store --out models_zoo/${item}
+      cmd: preempt zoo-train ${item} --store ${dataset.store} --out models_zoo/${item}
         --metrics metrics/zoo_train/${item}.json --no-progress
       deps:
-        - data/store
+        - ${dataset.store}
         - conf/model/${item}.yaml
         - src/preempt/zoo/train.py
         - src/preempt/zoo/params.py
@@ -236,12 +239,12 @@ stages:
             cache: false
 
   zoo:
-    cmd: preempt zoo --store data/store --train-model models --zoo-dir models_zoo
+    cmd: preempt zoo --store ${dataset.store} --train-model models --zoo-dir models_zoo
       --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json
       --table metrics/zoo.csv --curves metrics/zoo_curves.json
       --results metrics/results/zoo.json --no-progress
     deps:
-      - data/store
+      - ${dataset.store}
       - models
       - models_zoo/khanna_fcn
       - models_zoo/gru
@@ -374,6 +377,49 @@ stages:
       - metrics/sim/closed_loop.json:
           cache: false
 
+  # The simulated cell's preemptive verification experiment in the dataset's layout (with
+  # the detector-output column): sim_closed_loop's detector runs the preemptive policy
+  # with the same seed and count as that stage's preemptive episodes, so the files are
+  # those episodes (tested); `-S dataset=sim` feeds them to preprocess.
+  collect_preemptive:
+    cmd: preempt collect --attempts 0 --reactive-episodes 0
+      --preemptive-episodes ${sim.closed_loop.preemptive_episodes} --seed ${sim.closed_loop.seed}
+      --model data/sim/detector/model.pt --out data/sim/preemptive_raw
+      --summary metrics/sim/collect_preemptive.json --no-progress
+    deps:
+      - data/sim/detector
+      - src/preempt/bt
+      - src/preempt/sim/closed_loop.py
+      - src/preempt/sim/collect.py
+      - src/preempt/sim/collect_command.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/detect/online.py
+      - src/preempt/detect/incremental.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/data/contact.py
+    params:
+      - sim.timestep
+      - sim.lateral_sd
+      - sim.geometry
+      - sim.drive
+      - sim.sensor
+      - sim.skill
+      - sim.closed_loop.preemptive_episodes
+      - sim.closed_loop.seed
+      - detect
+      - data.window
+      - data.contact
+      - data.experiments
+    outs:
+      - data/sim/preemptive_raw
+    metrics:
+      - metrics/sim/collect_preemptive.json:
+          cache: false
+
   report:
     cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
       metrics/results/train.json metrics/results/ablation.json metrics/results/detect.json
@@ -486,9 +532,9 @@ stages:
 
   fig2c_timeline:
     cmd: preempt figure fig2c_timeline --out paper_figures/fig2c_timeline
-      --store data/store
+      --store ${dataset.store}
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/figures/timeline.py
       - src/preempt/figures/episodes.py
       - src/preempt/data/episodes.py
@@ -525,9 +571,9 @@ stages:
 
   fig5abc_detector_traces:
     cmd: preempt figure fig5abc_detector_traces --out paper_figures/fig5abc_detector_traces
-      --store data/store
+      --store ${dataset.store}
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/figures/detector_traces.py
       - src/preempt/figures/command.py
       - src/preempt/figures/style.py
@@ -542,9 +588,9 @@ stages:
 
   fig5d_makespan_histogram:
     cmd: preempt figure fig5d_makespan_histogram --out paper_figures/fig5d_makespan_histogram
-      --store data/store
+      --store ${dataset.store}
     deps:
-      - data/store
+      - ${dataset.store}
       - src/preempt/figures/histogram.py
       - src/preempt/figures/episodes.py
       - src/preempt/data/episodes.py
@@ -687,10 +733,10 @@ stages:
 
   fig5a_unclassified:
     cmd: preempt figure fig5a_unclassified --out paper_figures/fig5a_unclassified
-      --input store=data/store --input model=models/model.pt
+      --input store=${dataset.store} --input model=models/model.pt
       --input decisions=metrics/detect_decisions.csv
     deps:
-      - data/store
+      - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
       - src/preempt/figures/our_traces.py
@@ -716,10 +762,10 @@ stages:
 
   fig5b_true_negative:
     cmd: preempt figure fig5b_true_negative --out paper_figures/fig5b_true_negative
-      --input store=data/store --input model=models/model.pt
+      --input store=${dataset.store} --input model=models/model.pt
       --input decisions=metrics/detect_decisions.csv
     deps:
-      - data/store
+      - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
       - src/preempt/figures/our_traces.py
@@ -745,10 +791,10 @@ stages:
 
   fig5c_false_positive:
     cmd: preempt figure fig5c_false_positive --out paper_figures/fig5c_false_positive
-      --input store=data/store --input model=models/model.pt
+      --input store=${dataset.store} --input model=models/model.pt
       --input decisions=metrics/detect_decisions.csv
     deps:
-      - data/store
+      - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
       - src/preempt/figures/our_traces.py

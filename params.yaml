@@ -283,11 +283,8 @@ figures:
 dataset:
   name: real
   raw: data/raw
+  preemptive_raw: data/raw
   store: data/store
-  experiments:
-  - training
-  - reactive
-  - preemptive
 ablation:
   name: default
   arms:

@@ -36,7 +36,7 @@ def _pandas_loop(files: list[Path]) -> int:
 
 def _measure(raw: Path, data: dict[str, Any]) -> list[dict[str, Any]]:
     settings = Settings.from_params(data)
-    files = [path for _, path in list_attempt_files(raw, settings.experiments)]
+    files = [path for _, path, _ in list_attempt_files(raw, settings.experiments)]
     ours = best_of(lambda: build_store(raw, settings), repeat=3)
     pandas_s = best_of(lambda: _pandas_loop(files), repeat=1)
     return [entry("preprocess_vs_pandas_loop", ours, "s", baseline=pandas_s, ratio=pandas_s / ours)]

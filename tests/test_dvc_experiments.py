@@ -89,3 +89,37 @@ def test_queue_runs_one_experiment_per_model(repo: Path, mirror: Path) -> None:
     assert by_model["paper_fcn"]["parameters"] == PAPER_FCN
     assert by_model["khanna_fcn"]["parameters"] == KHANNA_FCN
     assert by_model["paper_fcn"]["val_loss"] != by_model["khanna_fcn"]["val_loss"]
+
+
+#: the simulated cell, CI-sized: 12 training attempts, 3 reactive and 3 preemptive episodes
+SIM_CI = [
+    "dataset=sim",
+    "train=ci",
+    "sim.collect.training_attempts=12",
+    "sim.collect.reactive_episodes=3",
+    "sim.closed_loop.max_epochs=1",
+    "sim.closed_loop.reactive_episodes=1",
+    "sim.closed_loop.preemptive_episodes=3",
+]
+
+
+def test_exp_run_on_the_simulated_dataset(repo: Path, mirror: Path) -> None:
+    # collect -> sim_closed_loop -> collect_preemptive -> preprocess -> train -> detect,
+    # all on simulated attempts; the real download is not needed for any of it
+    overrides = [arg for item in SIM_CI for arg in ("-S", item)]
+    _dvc(repo, mirror, "exp", "run", *overrides, "detect", timeout=900)
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    assert params["dataset"]["store"] == "data/sim/store"
+    assert not (repo / "data/raw").exists() and not (repo / "data/store").exists()
+    stats = json.loads((repo / "metrics/experiment_stats.json").read_text())
+    assert stats["training"]["attempts"] == 12
+    assert stats["reactive"]["episodes"] == 3 and stats["preemptive"]["episodes"] == 3
+    collected = json.loads((repo / "metrics/sim/collect_preemptive.json").read_text())
+    assert stats["preemptive"]["makespan_mean_s"] == pytest.approx(
+        collected["preemptive"]["makespan_mean_s"]
+    )
+    detect = json.loads((repo / "metrics/detect.json").read_text())
+    held_out = detect["held_out"]
+    assert sum(held_out["counts"].values()) == stats["reactive"]["attempts"]
+    train = json.loads((repo / "metrics/train.json").read_text())
+    assert train["train"] == "ci"

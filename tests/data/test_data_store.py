@@ -154,3 +154,30 @@ def test_preprocess_command_writes_the_store(
         == 0
     )
     assert Store.load(out).n_attempts == sum(len(v) for v in synthetic.attempts.values())
+
+
+def test_experiments_split_over_two_roots_give_the_same_store(
+    synthetic: SyntheticDataset, store: Store, tmp_path: Path
+) -> None:
+    first, second = tmp_path / "a", tmp_path / "b"
+    shutil.copytree(synthetic.tree, first)
+    second.mkdir()
+    moved = FOLDERS["preemptive"]
+    shutil.move(first / moved, second / moved)
+    split = build_store([first, second], SETTINGS)
+    pd.testing.assert_frame_equal(split.attempts, store.attempts)
+    np.testing.assert_array_equal(split.ft, store.ft)
+    # the same root twice counts once
+    again = build_store([synthetic.tree, synthetic.tree], SETTINGS)
+    assert again.attempts["file"].tolist() == store.attempts["file"].tolist()
+
+
+def test_an_experiment_under_two_roots_is_refused(
+    synthetic: SyntheticDataset, tmp_path: Path
+) -> None:
+    other = tmp_path / "other"
+    shutil.copytree(synthetic.tree / FOLDERS["training"], other / FOLDERS["training"])
+    with pytest.raises(ValidationError, match="found under more than one root"):
+        build_store([synthetic.tree, other], SETTINGS)
+    with pytest.raises(ValidationError, match="experiment folder missing under"):
+        build_store([other], SETTINGS)

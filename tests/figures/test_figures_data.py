@@ -293,8 +293,9 @@ def test_detector_traces_png(
 
     attempts = synthetic_store.attempts.copy()
     pre = attempts.index[attempts["experiment"] == "preemptive"]
-    with pytest.raises(FigureInputError, match="NCS/NCF"):  # the generator decides every one
-        detector_traces.pick(attempts)
+    # the generator decides every one: no unclassified attempt, and that column says so
+    assert detector_traces.pick(attempts)["A: unclassified"] is None
+    readable_png(detector_traces.make(synthetic_store, tmp_path / "gap", style, 0.9)["png"])
     # relabel two attempts' first decisions so that every panel has an attempt to show
     ok = [i for i in pre if attempts.at[i, "success"]]
     bad = [i for i in pre if not attempts.at[i, "success"]]

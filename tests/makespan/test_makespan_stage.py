@@ -145,3 +145,29 @@ def test_apply_validity_off_uses_eq1_chain(tmp_path: Path, cfg: dict) -> None:
     assert abs(pre["monte_carlo_s"] - pre["continuous_s"]) < 4.5 * pre["monte_carlo_se_s"]
     table = pd.read_csv(tmp_path / "sweep.csv")
     assert (table["regime"] == "eq1_chain").all()
+
+
+def test_a_detector_that_never_says_neg_has_no_mtn_and_needs_none(
+    tmp_path: Path, stats_file: Path, cfg: dict
+) -> None:
+    never_neg = {
+        "mtn_s": None,
+        "pos_given_success": 0.9,
+        "neg_given_success": 0.0,
+        "neg_given_failure": 0.0,
+        "pos_given_failure": 0.4,
+    }
+    op = tmp_path / "op.json"
+    op.write_text(json.dumps(never_neg))
+    numbers = _run(tmp_path, stats_file, cfg, op)
+    point = numbers["operating_point"]
+    assert point["mtn_assumed"] is True
+    assert point["mtn_s"] == cfg["predictor_placeholder"]["mtn_s"]
+    # Eq. 1 does not depend on the stand-in: another MTN gives the same makespan
+    op.write_text(json.dumps({**never_neg, "mtn_s": 5.0}))
+    other = _run(tmp_path, stats_file, cfg, op)
+    assert other["operating_point"]["mtn_assumed"] is False
+    assert other["preemptive"]["eq1_chain_s"] == pytest.approx(numbers["preemptive"]["eq1_chain_s"])
+    op.write_text(json.dumps({**never_neg, "neg_given_failure": 0.2}))
+    with pytest.raises(MakespanInputError, match="mtn_s is null although"):
+        _run(tmp_path, stats_file, cfg, op)

@@ -204,3 +204,28 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
 
     written = make(table, metrics, tmp_path / "fig", Style(), per_attempt, 0.9)
     assert written["png"].stat().st_size > 10_000
+
+    # stage collect_preemptive: the same detector, seed and count write the preemptive
+    # episodes in the dataset's layout, which preprocess reads with collect's folders
+    from preempt.data.contact import ContactRule
+    from preempt.data.preprocess import Settings, build_store
+
+    pre = tmp_path / "preemptive_raw"
+    seed = str(params["sim"]["closed_loop"]["seed"])
+    model = str(tmp_path / "model" / "model.pt")
+    argv = ["collect", "--attempts", "0", "--reactive-episodes", "0", "--preemptive-episodes"]
+    argv += ["2", "--seed", seed, "--model", model, "--out", str(pre), "--params"]
+    assert main([*argv, str(params_path), "--no-progress"]) == 0
+    settings = Settings(
+        dict(params["data"]["experiments"]), ContactRule.from_params(params["data"])
+    )
+    settings = replace(
+        settings, experiments={k: v for k, v in settings.experiments.items() if k != "reactive"}
+    )
+    store = build_store([raw, pre], settings)
+    written_pre = store.attempts[store.attempts["experiment"] == "preemptive"]
+    live = table.loc[table.policy == "preemptive"]
+    assert len(written_pre) == live["attempts"].sum()
+    spans = written_pre["n_samples"].sum() * 0.02  # makespan: samples x 20 ms
+    assert spans == pytest.approx(live["makespan_s"].sum(), abs=1e-6)
+    assert (written_pre["detector_n_outputs"] > 0).any()

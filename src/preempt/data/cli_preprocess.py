@@ -17,7 +17,13 @@ log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--raw", default=str(RAW_DIR), help="the fetched dataset (data/raw)")
+    parser.add_argument(
+        "--raw",
+        nargs="+",
+        default=[str(RAW_DIR)],
+        help="dataset root(s) holding the experiment folders (data/raw; a path given twice "
+        "counts once); each experiment folder must be under exactly one",
+    )
     parser.add_argument("--out", default=str(STORE_DIR), help="the store (data/store)")
     parser.add_argument("--params", default=str(PARAMS_FILE), help="parameter file")
 

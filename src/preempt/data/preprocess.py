@@ -17,6 +17,7 @@ Columns of `attempts` beyond the store contract:
 from __future__ import annotations
 
 import logging
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,21 +52,51 @@ class Settings:
         )
 
 
-def list_attempt_files(raw: Path, experiments: dict[str, str]) -> list[tuple[str, Path]]:
-    """(experiment key, path) of every attempt CSV; anything unexpected is an error."""
+def _roots(raw: str | Path | Sequence[str | Path]) -> list[Path]:
+    """The dataset roots, in order, each once (one path or several)."""
+    paths = [Path(raw)] if isinstance(raw, str | Path) else [Path(r) for r in raw]
+    if not paths:
+        raise ValueError("preprocess: no dataset root given")
+    return list(dict.fromkeys(paths))
+
+
+def list_attempt_files(
+    raw: str | Path | Sequence[str | Path], experiments: dict[str, str]
+) -> list[tuple[str, Path, Path]]:
+    """(experiment key, path, its root) of every attempt CSV; anything unexpected is an error.
+
+    Why several roots: a dataset may be assembled from more than one stage (the simulated
+    one takes its preemptive experiment from a detector trained on its own training
+    attempts). Each experiment folder must be under exactly one root.
+    """
+    roots = _roots(raw)
     problems: list[Problem] = []
-    found: list[tuple[str, Path]] = []
+    found: list[tuple[str, Path, Path]] = []
     for key, folder in experiments.items():
-        directory = raw / folder
-        if not directory.is_dir():
+        holders = [root for root in roots if (root / folder).is_dir()]
+        if len(holders) != 1:
+            where = ", ".join(str(r) for r in roots)
+            why = (
+                "experiment folder missing under " + where
+                if not holders
+                else "experiment folder found under more than one root: "
+                + ", ".join(str(r) for r in holders)
+            )
+            fix = "; run `preempt fetch` (or `preempt collect` for simulated data)"
             problems.append(
-                Problem(str(directory), 0, "experiment folder missing; run `preempt fetch`")
+                Problem(
+                    str(roots[0] / folder) if len(roots) == 1 else folder,
+                    0,
+                    why + (fix if not holders else ""),
+                )
             )
             continue
+        root = holders[0]
+        directory = root / folder
         entries = sorted(directory.iterdir())
         for entry in entries:
             if entry.suffix == ".csv" and entry.is_file():
-                found.append((key, entry))
+                found.append((key, entry, root))
             else:
                 problems.append(Problem(str(entry), 0, "unexpected entry (not an attempt CSV)"))
         if not any(e.suffix == ".csv" for e in entries):
@@ -122,13 +153,15 @@ def _process(
     return parsed, [], row
 
 
-def build_store(raw: str | Path, settings: Settings) -> Store:
-    """Parse the dataset under `raw` into a Store (raises ValidationError on bad input)."""
+def build_store(raw: str | Path | Sequence[str | Path], settings: Settings) -> Store:
+    """Parse the dataset under the root(s) `raw` into a Store (ValidationError on bad input).
+
+    An attempt's `file` is its path relative to its root, e.g. `Twist-Training/x.csv`.
+    """
     from tqdm import tqdm
 
-    raw = Path(raw)
     files = list_attempt_files(raw, settings.experiments)
-    jobs = [(key, path, path.relative_to(raw).as_posix(), settings) for key, path in files]
+    jobs = [(key, path, path.relative_to(root).as_posix(), settings) for key, path, root in files]
     bar = {"desc": "preprocess", "unit": "file", "total": len(jobs)}
     if settings.workers > 1:
         with ProcessPoolExecutor(max_workers=settings.workers) as pool:

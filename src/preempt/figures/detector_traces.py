@@ -50,18 +50,20 @@ def outcomes(attempts: pd.DataFrame) -> pd.Series:
     return pd.Series(names, index=attempts.index, name="outcome")
 
 
-def pick(attempts: pd.DataFrame, experiment: str = "preemptive") -> dict[str, int]:
-    """Per panel, the attempt id with the most detector outputs (ties: the earliest)."""
+def pick(attempts: pd.DataFrame, experiment: str = "preemptive") -> dict[str, int | None]:
+    """Per panel, the attempt id with the most detector outputs (ties: the earliest).
+
+    None where no attempt has that outcome (a detector that never says Neg has no TN, as
+    in a short simulated run): the column then says so instead of the figure failing.
+    """
     exp = attempts[attempts["experiment"] == experiment]
     if exp.empty:
         raise FigureInputError(f"store has no {experiment!r} attempts (the recorded detector)")
     names = outcomes(exp)
-    chosen: dict[str, int] = {}
+    chosen: dict[str, int | None] = {}
     for title, allowed in PANELS:
         pool = exp[names.isin(allowed)]
-        if pool.empty:
-            raise FigureInputError(f"no {experiment} attempt is {'/'.join(allowed)} ({title})")
-        chosen[title] = int(pool["detector_n_outputs"].idxmax())
+        chosen[title] = None if pool.empty else int(pool["detector_n_outputs"].idxmax())
     return chosen
 
 
@@ -69,8 +71,21 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     """Write the 3 x 3 figure (forces, torques, detector output; one column per outcome)."""
     chosen = pick(store.attempts)
     fig, axes = style.figure(nrows=3, ncols=3, figsize=(11.0, 6.6), sharex="col")
-    names = outcomes(store.attempts.loc[list(chosen.values())])
+    shown = [aid for aid in chosen.values() if aid is not None]
+    if not shown:
+        raise FigureInputError("no preemptive attempt is unclassified, TN or FP: nothing to show")
+    names = outcomes(store.attempts.loc[shown])
+    n_exp = int((store.attempts["experiment"] == "preemptive").sum())
     for col, (title, aid) in enumerate(chosen.items()):
+        if aid is None:
+            allowed = "/".join(dict(PANELS)[title])
+            axes[0, col].set_title(title, loc="left", fontsize=style.font_size)
+            axes[1, col].text(
+                0.5, 0.5, f"no {allowed} attempt\namong the {n_exp} preemptive attempts",
+                ha="center", va="center", transform=axes[1, col].transAxes,
+            )  # fmt: skip
+            axes[2, col].set_xlabel("time in attempt (s)")
+            continue
         a = store.attempt(aid)
         scale = np.abs(a.ft).max(axis=0)
         scale[scale == 0] = 1.0
@@ -105,9 +120,10 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     axes[0, 0].set_ylabel("force (normalised)")
     axes[1, 0].set_ylabel("torque (normalised)")
     axes[2, 0].set_ylabel("recorded detector output")
+    first_drawn = list(chosen).index(next(t for t, aid in chosen.items() if aid is not None))
     for row in range(3):  # beside the last column: the traces fill the axes
         axes[row, -1].legend(
-            *axes[row, 0].get_legend_handles_labels(),
+            *axes[row, first_drawn].get_legend_handles_labels(),
             frameon=False,
             loc="upper left",
             bbox_to_anchor=(1.01, 1.0),

@@ -11,6 +11,7 @@ JSON with every number, and the tidy sweep table.
 from __future__ import annotations
 
 import json
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,6 +30,8 @@ from preempt.makespan.sweep import (
     sweep,
 )
 from preempt.results import Fragment, Row, Section
+
+log = logging.getLogger(__name__)
 
 PLACEHOLDER_NOTE = (
     "predictor rates are ASSUMED placeholders (conf/makespan/paper.yaml "
@@ -110,6 +113,7 @@ def compute(inputs: StageInputs, stats_source: str = "experiment_stats") -> dict
             "mts_s": op.mts_s,
             "mtf_s": op.mtf_s,
             "mtn_s": op.mtn_s,
+            "mtn_assumed": bool(inputs.predictor.get("mtn_assumed", False)),
             "joint": p.probs,
             "predictor_is_placeholder": inputs.predictor_is_placeholder,
         },
@@ -130,6 +134,7 @@ def section_markdown(numbers: dict[str, Any]) -> str:
     j = op["joint"]
     ps_eff = j["tp"] + j["ncs"]
     placeholder = " (placeholder predictor)" if op["predictor_is_placeholder"] else ""
+    assumed = " (the placeholder's: this detector never said Neg)" if op["mtn_assumed"] else ""
     regime = p["regime"]
     if regime == "valid":
         validity = "Both validity conditions hold at this point, so Eq. 1's chain applies."
@@ -169,7 +174,7 @@ def section_markdown(numbers: dict[str, Any]) -> str:
         f"Worked example at the operating point{placeholder}: P_TP = {j['tp']:.4f}, "
         f"P_FN = {j['fn']:.4f}, P_TN = {j['tn']:.4f}, P_FP = {j['fp']:.4f}, "
         f"P_NCS = {j['ncs']:.4f}, P_NCF = {j['ncf']:.4f}, MTS = {op['mts_s']:.2f} s, "
-        f"MTF = {op['mtf_s']:.2f} s, MTN = {op['mtn_s']:.2f} s: Eq. 1 as printed "
+        f"MTF = {op['mtf_s']:.2f} s, MTN = {op['mtn_s']:.2f} s{assumed}: Eq. 1 as printed "
         f"{p['printed_s']:.2f} s, Eq. 1's chain derived {p['eq1_chain_s']:.2f} s (ratio "
         f"{p['printed_s'] / p['eq1_chain_s']:.4f} = {ps_eff:.4f} / "
         f"{ps_eff + j['ncf']:.4f}). {validity} With the validity conditions applied: "
@@ -263,6 +268,8 @@ def load_inputs(stats_path: Path, cfg: dict[str, Any], operating_point: Path | N
     if operating_point is not None:
         predictor = read_json(operating_point, "the predictor's operating point")
         placeholder = False
+        if predictor.get("mtn_s", 0.0) is None:
+            predictor = _without_neg(predictor, cfg, operating_point)
     else:
         if "predictor_placeholder" not in cfg:
             raise MakespanInputError(
@@ -271,6 +278,30 @@ def load_inputs(stats_path: Path, cfg: dict[str, Any], operating_point: Path | N
         predictor = dict(cfg["predictor_placeholder"])
         placeholder = True
     return StageInputs(stats, predictor, placeholder, cfg)
+
+
+def _without_neg(predictor: dict[str, Any], cfg: dict[str, Any], path: Path) -> dict[str, Any]:
+    """A detector that never said Neg has no MTN; Eq. 1 does not depend on it then.
+
+    The worked example and the sweep still need a time for a Neg (the sweep varies the
+    Neg rates), so the placeholder's MTN stands in, logged and marked `mtn_assumed`.
+    """
+    negs = [predictor.get(k) for k in ("neg_given_success", "neg_given_failure")]
+    if any(v is None or float(v) > 0 for v in negs):
+        raise MakespanInputError(f"{path}: mtn_s is null although the detector said Neg")
+    mtn = cfg.get("predictor_placeholder", {}).get("mtn_s")
+    if mtn is None:
+        raise MakespanInputError(
+            f"{path}: the detector never said Neg (mtn_s null) and params "
+            "makespan.predictor_placeholder.mtn_s is missing to stand in for it"
+        )
+    log.warning(
+        "%s: the detector never said Neg; MTN undefined, the placeholder's %.2f s stands in "
+        "(Eq. 1 does not depend on it)",
+        path,
+        float(mtn),
+    )
+    return {**predictor, "mtn_s": float(mtn), "mtn_assumed": True}
 
 
 def run_stage(

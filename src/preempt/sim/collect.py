@@ -316,7 +316,7 @@ def attempt_csv(attempt: SimAttempt, start: datetime, policy: str) -> str:
         out["detector"] = "-50"
     else:
         p, q = f["p_success"].to_numpy(), f["p_failure"].to_numpy()
-        pairs = pd.Series([f"[{a!r}, {b!r}]" for a, b in zip(p, q, strict=True)])
+        pairs = pd.Series([f"[{float(a)!r}, {float(b)!r}]" for a, b in zip(p, q, strict=True)])
         out["detector"] = pairs.where(~np.isnan(p), "(-50.0, -50.0)")
     return out.to_csv(header=False, index=False, float_format="%.6g", lineterminator="\n")
 
