@@ -382,8 +382,8 @@ stages:
   # with the same seed and count as that stage's preemptive episodes, so the files are
   # those episodes (tested); `-S dataset=sim` feeds them to preprocess.
   collect_preemptive:
-    cmd: preempt collect --attempts 0 --reactive-episodes 0
-      --preemptive-episodes ${sim.closed_loop.preemptive_episodes} --seed ${sim.closed_loop.seed}
+    cmd: preempt collect --attempts 0 --policy preemptive
+      --episodes ${sim.closed_loop.preemptive_episodes} --seed ${sim.closed_loop.seed}
       --model data/sim/detector/model.pt --out data/sim/preemptive_raw
       --summary metrics/sim/collect_preemptive.json --no-progress
     deps:

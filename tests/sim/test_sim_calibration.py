@@ -166,7 +166,7 @@ def test_cli_stages_end_to_end(tmp_path: Path) -> None:
 
     out = tmp_path / "collected"
     argv = ["collect", "--out", str(out), "--params", str(path), "--attempts", "2"]
-    assert main([*argv, "--reactive-episodes", "1"]) == 0
+    assert main([*argv, "--episodes", "1"]) == 0
     summary = json.loads((out / "collect.json").read_text())["summary"]
     assert summary["training"]["attempts"] == 2
     assert summary["reactive"]["episodes"] == 1

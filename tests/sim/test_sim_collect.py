@@ -213,8 +213,8 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     pre = tmp_path / "preemptive_raw"
     seed = str(params["sim"]["closed_loop"]["seed"])
     model = str(tmp_path / "model" / "model.pt")
-    argv = ["collect", "--attempts", "0", "--reactive-episodes", "0", "--preemptive-episodes"]
-    argv += ["2", "--seed", seed, "--model", model, "--out", str(pre), "--params"]
+    argv = ["collect", "--attempts", "0", "--policy", "preemptive", "--episodes", "2"]
+    argv += ["--seed", seed, "--model", model, "--out", str(pre), "--params"]
     assert main([*argv, str(params_path), "--no-progress"]) == 0
     settings = Settings(
         dict(params["data"]["experiments"]), ContactRule.from_params(params["data"])
@@ -229,3 +229,12 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     spans = written_pre["n_samples"].sum() * 0.02  # makespan: samples x 20 ms
     assert spans == pytest.approx(live["makespan_s"].sum(), abs=1e-6)
     assert (written_pre["detector_n_outputs"] > 0).any()
+
+
+def test_preemptive_collection_needs_a_detector(tmp_path: Path) -> None:
+    from preempt.cli import main
+
+    argv = ["collect", "--out", str(tmp_path / "x"), "--params", str(_params(tmp_path))]
+    with pytest.raises(SystemExit, match="--policy preemptive needs --model"):
+        main([*argv, "--policy", "preemptive", "--episodes", "1"])
+    assert not (tmp_path / "x").exists()

@@ -84,7 +84,8 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
                 0.5, 0.5, f"no {allowed} attempt\namong the {n_exp} preemptive attempts",
                 ha="center", va="center", transform=axes[1, col].transAxes,
             )  # fmt: skip
-            axes[2, col].set_xlabel("time in attempt (s)")
+            for row in range(3):
+                axes[row, col].axis("off")
             continue
         a = store.attempt(aid)
         scale = np.abs(a.ft).max(axis=0)

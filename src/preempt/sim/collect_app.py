@@ -38,8 +38,8 @@ def run_shard(params: dict[str, Any], shard: int, shards: int, shard_dir: Path) 
         noise_mm=None,
         seed=None,
         attempts=None,
-        reactive_episodes=None,
-        preemptive_episodes=0,
+        episodes=None,
+        policy="reactive",
         model=None,
     )
     cfg, seed, plan = settings(params, args)

@@ -5,11 +5,12 @@ the reactive policy) and OUT/Twist-Reactive-Verification/ (`sim.collect.reactive
 episodes: attempts until the first success), one CSV per attempt as in the public
 dataset (folder names from `data.experiments`), plus the manifest OUT/collect.json
 (configuration, seeds, one row per attempt with its file, offset and outcome, and a
-summary: failure rate, MTS, MTF, makespans). With --model, preemptive episodes
-(`--preemptive-episodes`) run with that detector and go to
-Twist-Preemptive-Verification/. Each attempt draws lateral pose noise N(0,
-sim.lateral_sd) from (seed, experiment, unit, attempt); `preempt validate OUT/...`
-accepts the files.
+summary: failure rate, MTS, MTF, makespans). `--policy preemptive --model M` runs the
+episodes under the preemptive policy with that detector instead; they go to
+Twist-Preemptive-Verification/ with the detector-output column. Training attempts are
+always reactive (a preempted training attempt would have no outcome to learn). Each
+attempt draws lateral pose noise N(0, sim.lateral_sd) from (seed, experiment, unit,
+attempt); `preempt validate OUT/...` accepts the files.
 
 Parallel: `--workers W` (default `sim.collect.workers`) runs units on W processes with
 identical results. Clusters: `--shard K --shards N --shard-out FILE` runs every N-th unit
@@ -35,12 +36,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--attempts", type=int, default=None, help="override training attempts")
     parser.add_argument(
-        "--reactive-episodes", type=int, default=None, help="override reactive episodes"
+        "--episodes",
+        type=int,
+        default=None,
+        help="override the episodes (default: sim.collect.reactive_episodes under the "
+        "reactive policy, sim.closed_loop.preemptive_episodes under the preemptive one)",
     )
     parser.add_argument(
-        "--preemptive-episodes", type=int, default=0, help="preemptive episodes (need --model)"
+        "--policy",
+        choices=("reactive", "preemptive"),
+        default="reactive",
+        help="policy of the episodes (preemptive needs --model)",
     )
-    parser.add_argument("--model", type=Path, default=None, help="detector model.pt")
+    parser.add_argument("--model", type=Path, default=None, help="detector model.pt or .npz")
     parser.add_argument("--seed", type=int, default=None, help="override sim.collect.seed")
     parser.add_argument("--noise-mm", type=float, default=None, help="override lateral noise SD")
     parser.add_argument("--workers", type=int, default=None, help="override sim.collect.workers")
@@ -68,16 +76,16 @@ def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int
     col = cfg.collect
     seed = col.seed if args.seed is None else args.seed
     n_train = col.training_attempts if args.attempts is None else args.attempts
-    n_reactive = col.reactive_episodes if args.reactive_episodes is None else args.reactive_episodes
+    policy = args.policy
+    if policy == "preemptive" and args.model is None:
+        raise SystemExit("--policy preemptive needs --model (a trained detector)")
+    default = col.reactive_episodes if policy == "reactive" else cfg.closed_loop.preemptive_episodes
+    n_episodes = default if args.episodes is None else args.episodes
     plan: dict[str, Any] = {}
     if n_train > 0:
         plan["training"] = (n_train, "reactive", False)
-    if n_reactive > 0:
-        plan["reactive"] = (n_reactive, "reactive", True)
-    if args.preemptive_episodes > 0:
-        if args.model is None:
-            raise SystemExit("--preemptive-episodes needs --model (a trained detector)")
-        plan["preemptive"] = (args.preemptive_episodes, "preemptive", True)
+    if n_episodes > 0:
+        plan[policy] = (n_episodes, policy, True)  # experiment key = its policy
     return cfg, int(seed), plan
 
 
