@@ -180,8 +180,8 @@ sim:
   geometry:
     bearing_diameter: 0.036
     bearing_height: 0.012
-    clearance: 0.0001
-    chamfer: 0.0002
+    clearance: 5.0e-05
+    chamfer: 0.0007
     hole_depth: 0.008
     ring_outer_radius: 0.032
     plate_size: 0.12
@@ -189,7 +189,7 @@ sim:
     friction: 0.3
     sensor_to_tip: 0.18
   drive:
-    kp_xy: 1000.0
+    kp_xy: 10000.0
     kp_z: 5000.0
     kp_rz: 5.0
     damping_ratio: 1.0

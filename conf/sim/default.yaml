@@ -6,8 +6,8 @@ lateral_sd: 0.000875        # the paper's N(0, 0.875 mm) in X and Y
 geometry:
   bearing_diameter: 0.036
   bearing_height: 0.012
-  clearance: 0.0001         # radial gap, bearing to hole wall
-  chamfer: 0.0002           # 45 deg, calibrated: about half fail at 0.875 mm (NOTES.md)
+  clearance: 0.00005        # radial gap, bearing to hole wall (a close fit)
+  chamfer: 0.0007           # 45 deg, calibrated: about half fail at 0.875 mm (NOTES.md)
   hole_depth: 0.008
   ring_outer_radius: 0.032
   plate_size: 0.12
@@ -15,7 +15,7 @@ geometry:
   friction: 0.3
   sensor_to_tip: 0.18       # lever F/T site -> bearing bottom (real data: T_y ~ 0.18 F_x)
 drive:
-  kp_xy: 1000.0
+  kp_xy: 10000.0            # stiff enough to stop on the chamfer (NOTES.md)
   kp_z: 5000.0
   kp_rz: 5.0
   damping_ratio: 1.0

@@ -33,8 +33,8 @@ class GeometryConfig:
 
     bearing_diameter: float = 0.036
     bearing_height: float = 0.012
-    clearance: float = 0.0001  # radial gap between bearing and hole wall
-    chamfer: float = 0.0002  # 45 degree chamfer: radial width = depth (calibrated)
+    clearance: float = 0.00005  # radial gap between bearing and hole wall (a close fit)
+    chamfer: float = 0.0007  # 45 degree chamfer: radial width = depth (calibrated)
     hole_depth: float = 0.008  # seated depth (the hole has a floor)
     ring_outer_radius: float = 0.032  # outer radius of the collision ring
     plate_size: float = 0.12  # square plate (visual beyond the ring)
@@ -52,7 +52,11 @@ class GeometryConfig:
 
     @property
     def capture_radius(self) -> float:
-        """Lateral offset below which the bearing's edge lands on the chamfer."""
+        """Lateral offset below which the bearing's edge lands on the chamfer.
+
+        The offset at which half the attempts seat (`r50`, stage sim_calibration) is
+        larger: the twist still walks a bearing that rests just beyond the chamfer in.
+        """
         return self.clearance + self.chamfer
 
 
@@ -63,9 +67,18 @@ class DriveConfig:
     Each axis is a position servo (stiffness `kp_*`, damping `kv_*`) whose force is
     clipped to `force_*`: the bearing yields sideways on a chamfer instead of being
     forced through the plate, as the real SmartHand's compliant fingers do.
+
+    Why kp_xy = 10 kN/m (was 1 kN/m): sliding down a 45 degree chamfer (friction 0.3)
+    takes a lateral force of ~0.54 F_z, i.e. kp_xy * (offset - clearance). With a
+    soft drive every bearing on the chamfer slid in before the 10 N guard stopped the
+    descent, and the twist walked bearings on the plate millimetres sideways; so the
+    F/T picture of a success-to-be and of a failure were the same until the bearing
+    dropped. Stiff enough, a bearing on the chamfer's outer part stops there (as the
+    real ones do: contact at ~6.6 s, F_z then relaxes) and slips into the hole's
+    mouth within ~1 s of the twist, while one on the plate keeps pressing (NOTES.md).
     """
 
-    kp_xy: float = 1000.0  # N/m
+    kp_xy: float = 10000.0  # N/m: stiff enough that a bearing on the chamfer stops there
     kp_z: float = 5000.0  # N/m: 2 mm below the floor presses > 5 N (guarded stop)
     kp_rz: float = 5.0  # N m / rad
     damping_ratio: float = 1.0
