@@ -16,7 +16,7 @@ stages:
 
   # Which attempts: conf/dataset. real: the download data/raw -> data/store; `-S
   # dataset=sim`: the simulated cell's training and reactive attempts (stage collect,
-  # data/sim/raw) and its preemptive episodes (stage collect_preemptive) ->
+  # data/sim/raw) and its preemptive episodes (stage sim_closed_loop) ->
   # data/sim/store, which every stage below reads as ${dataset.store}.
   preprocess:
     cmd: preempt preprocess --raw ${dataset.raw} ${dataset.preemptive_raw} --out ${dataset.store}
@@ -331,11 +331,15 @@ stages:
 
   # The paper's validation in simulation: a detector trained on collect's training
   # attempts, then reactive and preemptive episodes live; Eq. 9 / Eq. 1 against them.
+  # The preemptive episodes also go to data/sim/preemptive_raw in the dataset's layout
+  # (with the detector-output column): `-S dataset=sim` reads them as the preemptive
+  # verification experiment.
   sim_closed_loop:
     cmd: preempt sim-closed-loop --raw data/sim/raw --model-dir data/sim/detector
       --out metrics/sim/closed_loop.json --episodes metrics/sim/closed_loop_episodes.csv
       --attempts metrics/sim/closed_loop_attempts.csv
-      --results metrics/results/sim_closed_loop.json --no-progress
+      --results metrics/results/sim_closed_loop.json --preemptive-raw data/sim/preemptive_raw
+      --no-progress
     deps:
       - data/sim/raw
       - src/preempt/bt
@@ -367,6 +371,7 @@ stages:
       - seed
     outs:
       - data/sim/detector
+      - data/sim/preemptive_raw
       - metrics/sim/closed_loop_episodes.csv:
           cache: false
       - metrics/sim/closed_loop_attempts.csv:
@@ -375,49 +380,6 @@ stages:
           cache: false
     metrics:
       - metrics/sim/closed_loop.json:
-          cache: false
-
-  # The simulated cell's preemptive verification experiment in the dataset's layout (with
-  # the detector-output column): sim_closed_loop's detector runs the preemptive policy
-  # with the same seed and count as that stage's preemptive episodes, so the files are
-  # those episodes (tested); `-S dataset=sim` feeds them to preprocess.
-  collect_preemptive:
-    cmd: preempt collect --attempts 0 --policy preemptive
-      --episodes ${sim.closed_loop.preemptive_episodes} --seed ${sim.closed_loop.seed}
-      --model data/sim/detector/model.pt --out data/sim/preemptive_raw
-      --summary metrics/sim/collect_preemptive.json --no-progress
-    deps:
-      - data/sim/detector
-      - src/preempt/bt
-      - src/preempt/sim/closed_loop.py
-      - src/preempt/sim/collect.py
-      - src/preempt/sim/collect_command.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/detect/online.py
-      - src/preempt/detect/incremental.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/data/contact.py
-    params:
-      - sim.timestep
-      - sim.lateral_sd
-      - sim.geometry
-      - sim.drive
-      - sim.sensor
-      - sim.skill
-      - sim.closed_loop.preemptive_episodes
-      - sim.closed_loop.seed
-      - detect
-      - data.window
-      - data.contact
-      - data.experiments
-    outs:
-      - data/sim/preemptive_raw
-    metrics:
-      - metrics/sim/collect_preemptive.json:
           cache: false
 
   report:

@@ -247,14 +247,14 @@ sim:
     attempts: 60
     workers: 2
   collect:
-    training_attempts: 150
-    reactive_episodes: 30
+    training_attempts: 250
+    reactive_episodes: 120
     workers: 2
     seed: 0
   closed_loop:
     max_epochs: 60
-    reactive_episodes: 40
-    preemptive_episodes: 40
+    reactive_episodes: 120
+    preemptive_episodes: 120
     workers: 2
     seed: 1
 figures:

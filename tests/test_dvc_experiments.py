@@ -104,7 +104,7 @@ SIM_CI = [
 
 
 def test_exp_run_on_the_simulated_dataset(repo: Path, mirror: Path) -> None:
-    # collect -> sim_closed_loop -> collect_preemptive -> preprocess -> train -> detect,
+    # collect -> sim_closed_loop (writes the preemptive episodes) -> preprocess -> train -> detect,
     # all on simulated attempts; the real download is not needed for any of it
     overrides = [arg for item in SIM_CI for arg in ("-S", item)]
     _dvc(repo, mirror, "exp", "run", *overrides, "detect", timeout=900)
@@ -114,10 +114,8 @@ def test_exp_run_on_the_simulated_dataset(repo: Path, mirror: Path) -> None:
     stats = json.loads((repo / "metrics/experiment_stats.json").read_text())
     assert stats["training"]["attempts"] == 12
     assert stats["reactive"]["episodes"] == 3 and stats["preemptive"]["episodes"] == 3
-    collected = json.loads((repo / "metrics/sim/collect_preemptive.json").read_text())
-    assert stats["preemptive"]["makespan_mean_s"] == pytest.approx(
-        collected["preemptive"]["makespan_mean_s"]
-    )
+    live = json.loads((repo / "metrics/sim/closed_loop.json").read_text())["preemptive"]
+    assert stats["preemptive"]["makespan_mean_s"] == pytest.approx(live["makespan"]["mean_s"])
     detect = json.loads((repo / "metrics/detect.json").read_text())
     held_out = detect["held_out"]
     assert sum(held_out["counts"].values()) == stats["reactive"]["attempts"]

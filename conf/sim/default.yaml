@@ -50,14 +50,14 @@ calibration:
   noise_levels_mm: [0.0, 0.5, 0.875, 1.25, 1.75]
   attempts: 60
   workers: 2
-collect:                    # stage collect (the paper: 250 attempts, 120 episodes; see NOTES.md)
-  training_attempts: 150
-  reactive_episodes: 30
+collect:                    # stage collect: the paper's sizes (250 attempts, 120 episodes)
+  training_attempts: 250
+  reactive_episodes: 120
   workers: 2
   seed: 0
 closed_loop:                # stage sim_closed_loop: detector trained on collect's training data
   max_epochs: 60            # caps train.trainer.max_epochs (the paper's 250 for 250 attempts)
-  reactive_episodes: 40
-  preemptive_episodes: 40
+  reactive_episodes: 120     # the paper's 120 episodes per policy
+  preemptive_episodes: 120
   workers: 2
   seed: 1                   # episodes' noise: independent of the training data's (seed 0)

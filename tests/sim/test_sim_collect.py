@@ -172,6 +172,8 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
         str(tmp_path / "attempts.csv"),
         "--results",
         str(fragment),
+        "--preemptive-raw",
+        str(tmp_path / "closed_loop_raw"),
         "--params",
         str(params_path),
         "--no-progress",
@@ -205,8 +207,9 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     written = make(table, metrics, tmp_path / "fig", Style(), per_attempt, 0.9)
     assert written["png"].stat().st_size > 10_000
 
-    # stage collect_preemptive: the same detector, seed and count write the preemptive
-    # episodes in the dataset's layout, which preprocess reads with collect's folders
+    # the closed loop wrote its preemptive episodes in the dataset's layout; `collect
+    # --policy preemptive` with the same detector, seed and count writes the same bytes,
+    # and preprocess reads them beside collect's folders
     from preempt.data.contact import ContactRule
     from preempt.data.preprocess import Settings, build_store
 
@@ -229,6 +232,15 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     spans = written_pre["n_samples"].sum() * 0.02  # makespan: samples x 20 ms
     assert spans == pytest.approx(live["makespan_s"].sum(), abs=1e-6)
     assert (written_pre["detector_n_outputs"] > 0).any()
+    ours = sorted(p.relative_to(pre) for p in pre.rglob("*") if p.is_file())
+    theirs = sorted(
+        p.relative_to(tmp_path / "closed_loop_raw")
+        for p in (tmp_path / "closed_loop_raw").rglob("*")
+        if p.is_file()
+    )
+    assert ours == theirs and len(ours) == len(written_pre) + 1  # + the manifest
+    for rel in ours:
+        assert (pre / rel).read_bytes() == (tmp_path / "closed_loop_raw" / rel).read_bytes()
 
 
 def test_preemptive_collection_needs_a_detector(tmp_path: Path) -> None:

@@ -31,7 +31,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from preempt.sim.collect import SimAttempt, plan_units, run_units
+from preempt.sim.collect import (
+    SimAttempt,
+    dataset_folders,
+    plan_units,
+    run_units,
+    write_collection,
+)
 from preempt.sim.config import SimConfig
 
 __all__ = ["DetectorFactory", "closed_loop", "episode_table", "predictions", "train_detector"]
@@ -205,8 +211,15 @@ def closed_loop(
     model_dir: Path,
     workers: int | None = None,
     progress: bool = True,
+    preemptive_raw: Path | None = None,
 ) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
-    """Train, run both policies, compare: (metrics, per-episode, per-attempt tables)."""
+    """Train, run both policies, compare: (metrics, per-episode, per-attempt tables).
+
+    With `preemptive_raw`, the preemptive episodes are also written there in the
+    dataset's layout (the simulated preemptive verification experiment of `-S
+    dataset=sim`), exactly as `preempt collect --policy preemptive` with this detector,
+    seed and count would write them.
+    """
     from scipy import stats
 
     cfg = SimConfig.from_mapping(params["sim"])
@@ -227,6 +240,15 @@ def closed_loop(
     t_run = time.perf_counter() - t1
     reactive = [r for r in results if r[0].experiment == "reactive"]
     preemptive = [r for r in results if r[0].experiment == "preemptive"]
+    if preemptive_raw is not None:
+        write_collection(
+            preemptive_raw,
+            preemptive,
+            dataset_folders(params),
+            seed=cl.seed,
+            cfg=cfg,
+            plan={"preemptive": (cl.preemptive_episodes, "preemptive", True)},
+        )
     table = pd.concat(
         [episode_table(reactive, "reactive"), episode_table(preemptive, "preemptive")],
         ignore_index=True,

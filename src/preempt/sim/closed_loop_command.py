@@ -5,7 +5,9 @@ detector (params `model`/`train`, epochs capped by `sim.closed_loop.max_epochs`)
 MODEL_DIR, runs `sim.closed_loop.reactive_episodes` reactive and `preemptive_episodes`
 preemptive episodes with it, and writes the metrics JSON (makespans, the detector's
 confusion matrix and timings, Eq. 9 / Eq. 1 predictions), the per-episode and
-per-attempt tables (CSV) and a results fragment. See `preempt.sim.closed_loop`.
+per-attempt tables (CSV) and a results fragment; with --preemptive-raw also the
+preemptive episodes as a dataset folder (the simulated preemptive verification
+experiment). See `preempt.sim.closed_loop`.
 """
 
 from __future__ import annotations
@@ -24,6 +26,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--episodes", type=Path, required=True, help="per-episode CSV")
     parser.add_argument("--attempts", type=Path, default=None, help="per-attempt CSV")
     parser.add_argument("--results", type=Path, default=None, help="results fragment")
+    parser.add_argument(
+        "--preemptive-raw",
+        type=Path,
+        default=None,
+        help="also write the preemptive episodes here in the dataset's layout",
+    )
     parser.add_argument("--params", type=Path, default=None, help="params.yaml")
     parser.add_argument("--workers", type=int, default=None, help="override workers")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -35,7 +43,12 @@ def run(args: argparse.Namespace) -> int:
 
     params = config.load_params(args.params) if args.params else config.load_params()
     metrics, table, attempts = closed_loop(
-        params, args.raw, args.model_dir, workers=args.workers, progress=not args.no_progress
+        params,
+        args.raw,
+        args.model_dir,
+        workers=args.workers,
+        progress=not args.no_progress,
+        preemptive_raw=args.preemptive_raw,
     )
     io.write_json(args.out, metrics)
     with io.atomic_path(args.episodes) as tmp:

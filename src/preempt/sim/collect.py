@@ -46,12 +46,14 @@ __all__ = [
     "attempt_csv",
     "collect_episodes",
     "collect_training",
+    "dataset_folders",
     "load_shards",
     "plan_units",
     "run_units",
     "save_shard",
     "summarise",
     "unit_seed",
+    "write_collection",
     "write_dataset",
 ]
 
@@ -346,6 +348,52 @@ def write_dataset(
             rows.append({"file": f"{folders[a.experiment]}/{name}", **a.manifest_row()})
             clocks[a.experiment] = clock + timedelta(seconds=round(a.duration_s + RESET_GAP_S, 6))
     return rows
+
+
+#: the public dataset's experiment folders (params `data.experiments` may rename them)
+DATASET_FOLDERS = {
+    "training": "Twist-Training",
+    "reactive": "Twist-Reactive-Verification",
+    "preemptive": "Twist-Preemptive-Verification",
+}
+
+
+def dataset_folders(params: dict[str, Any]) -> dict[str, str]:
+    """Folder of each experiment: params `data.experiments`, else the public dataset's."""
+    named = dict(params.get("data", {}).get("experiments", {}))
+    return {k: named.get(k, default) for k, default in DATASET_FOLDERS.items()}
+
+
+def write_collection(
+    out: Path,
+    results: Sequence[list[SimAttempt]],
+    folders: dict[str, str],
+    *,
+    seed: int,
+    cfg: SimConfig,
+    plan: dict[str, tuple[int, str, bool]],
+    merged_shards: Sequence[Path] | None = None,
+) -> dict[str, Any]:
+    """Write `results` as a dataset folder with its manifest (atomically); return the summary.
+
+    The one writer of simulated datasets: `preempt collect` and stage `sim_closed_loop`
+    (its preemptive episodes) both use it, so equal runs give byte-identical folders.
+    """
+    policies = {k: ("preemptive" if k == "preemptive" else "reactive") for k in folders}
+    with io.atomic_dir(out) as tmp:
+        rows = write_dataset(results, tmp, folders, policies)
+        summary = summarise(results)
+        manifest = {
+            "seed": seed,
+            "lateral_sd_m": cfg.lateral_sd,
+            "plan": {k: {"units": n, "policy": p, "episodes": e} for k, (n, p, e) in plan.items()},
+            "merged_shards": [str(p) for p in merged_shards] if merged_shards else None,
+            "summary": summary,
+            "sim": config_record(cfg),
+            "attempts": rows,
+        }
+        io.write_json(tmp / "collect.json", manifest)
+    return summary
 
 
 def summarise(results: Sequence[list[SimAttempt]]) -> dict[str, Any]:

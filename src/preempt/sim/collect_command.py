@@ -92,19 +92,17 @@ def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int
 def run(args: argparse.Namespace) -> int:
     from preempt import config, io
     from preempt.sim.collect import (
-        config_record,
+        dataset_folders,
         load_shards,
         plan_units,
         run_units,
         save_shard,
-        summarise,
-        write_dataset,
+        write_collection,
     )
 
     params = config.load_params(args.params) if args.params else config.load_params()
     cfg, seed, plan = settings(params, args)
-    folders = dict(params.get("data", {}).get("experiments", {}))
-    folders = {k: folders.get(k, default) for k, default in _FOLDERS.items()}
+    folders = dataset_folders(params)
     factory = None
     if args.model is not None:
         from preempt.sim.closed_loop import DetectorFactory
@@ -130,29 +128,11 @@ def run(args: argparse.Namespace) -> int:
             return 0
     if args.out is None:
         raise SystemExit("--out is required (except with --shard)")
-    policies = {k: ("preemptive" if k == "preemptive" else "reactive") for k in folders}
-    with io.atomic_dir(args.out) as tmp:
-        rows = write_dataset(results, tmp, folders, policies)
-        summary = summarise(results)
-        manifest = {
-            "seed": seed,
-            "lateral_sd_m": cfg.lateral_sd,
-            "plan": {k: {"units": n, "policy": p, "episodes": e} for k, (n, p, e) in plan.items()},
-            "merged_shards": [str(p) for p in args.merge] if args.merge else None,
-            "summary": summary,
-            "sim": config_record(cfg),
-            "attempts": rows,
-        }
-        io.write_json(tmp / "collect.json", manifest)
+    summary = write_collection(
+        args.out, results, folders, seed=seed, cfg=cfg, plan=plan, merged_shards=args.merge
+    )
     if args.summary is not None:
         io.write_json(args.summary, {"seed": seed, "lateral_sd_m": cfg.lateral_sd, **summary})
     for key, entry in summary.items():
         log.info("collect %s: %s", key, entry)
     return 0
-
-
-_FOLDERS = {
-    "training": "Twist-Training",
-    "reactive": "Twist-Reactive-Verification",
-    "preemptive": "Twist-Preemptive-Verification",
-}

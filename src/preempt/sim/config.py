@@ -165,13 +165,12 @@ class CalibrationConfig:
 class CollectConfig:
     """Stage `collect`: how many attempts and episodes, on how many processes, seed.
 
-    The paper ran 250 training attempts and 120 episodes per verification experiment;
-    the committed stage collects fewer (a simulated attempt costs ~1-3 s of one core):
-    see NOTES.md "Simulator".
+    The paper's sizes: 250 training attempts and 120 episodes per verification
+    experiment (~8 min on two cores here; the CI test runs a few attempts).
     """
 
-    training_attempts: int = 150
-    reactive_episodes: int = 30
+    training_attempts: int = 250
+    reactive_episodes: int = 120
     workers: int = 2
     seed: int = 0
 
@@ -189,8 +188,8 @@ class ClosedLoopConfig:
     """
 
     max_epochs: int = 60
-    reactive_episodes: int = 40
-    preemptive_episodes: int = 40
+    reactive_episodes: int = 120
+    preemptive_episodes: int = 120
     workers: int = 2
     seed: int = 1
 
