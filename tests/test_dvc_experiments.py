@@ -107,10 +107,15 @@ def test_exp_run_on_the_simulated_dataset(repo: Path, mirror: Path) -> None:
     # collect -> sim_closed_loop (writes the preemptive episodes) -> preprocess -> train -> detect,
     # all on simulated attempts; the real download is not needed for any of it
     overrides = [arg for item in SIM_CI for arg in ("-S", item)]
-    _dvc(repo, mirror, "exp", "run", *overrides, "detect", timeout=900)
+    out = _dvc(repo, mirror, "exp", "run", *overrides, "detect", timeout=900)
+    ran = [line.split("'")[1] for line in out.splitlines() if line.startswith("Running stage")]
+    assert ran[:2] == ["collect", "sim_closed_loop"] and "fetch" not in ran, ran
+    assert {"preprocess", "experiment_stats", "train", "detect"} <= set(ran), ran
     params = yaml.safe_load((repo / "params.yaml").read_text())
     assert params["dataset"]["store"] == "data/sim/store"
-    assert not (repo / "data/raw").exists() and not (repo / "data/store").exists()
+    lock = yaml.safe_load((repo / "dvc.lock").read_text())["stages"]
+    roots = {d["path"] for d in lock["preprocess"]["deps"] if d["path"].startswith("data/")}
+    assert roots == {"data/sim/raw", "data/sim/preemptive_raw"}
     stats = json.loads((repo / "metrics/experiment_stats.json").read_text())
     assert stats["training"]["attempts"] == 12
     assert stats["reactive"]["episodes"] == 3 and stats["preemptive"]["episodes"] == 3
