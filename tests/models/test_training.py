@@ -120,6 +120,22 @@ def test_checkpoints_of_other_parameters_are_not_resumed(store: Store, tmp_path:
     assert metrics["parameters"] == 63992
 
 
+def test_checkpoints_of_other_data_are_not_resumed(store: Store, tmp_path: Path) -> None:
+    """`dvc exp run -S dataset=sim` keeps the work dir of the real data's finished run: a
+    checkpoint trained on other attempts must be discarded, not "resumed" at its end."""
+    from .conftest import tiny_store
+
+    done = tiny_params("khanna_fcn")
+    fit(done, store, tmp_path, progress=False)
+    again, _ = fit(done, store, tmp_path, progress=False)
+    assert again["global_steps"] == 6  # same data: the finished run is only resumed
+    old = _last_weights(tmp_path)
+    other, _ = fit(done, tiny_store(seed=1), tmp_path, progress=False)
+    assert other["global_steps"] == 6
+    new = _last_weights(tmp_path)  # trained afresh on the other attempts
+    assert not all(torch.equal(old[k], new[k]) for k in old)
+
+
 def test_fcn_learns_the_failure_cue(store: Store, tmp_path: Path) -> None:
     """A real learning check: Adam for a few epochs separates the synthetic outcomes."""
     params = tiny_params(

@@ -143,7 +143,7 @@ def fit(
             )
         )
     last = ckpt_dir / "last.ckpt"
-    _guard_checkpoints(params, ckpt_dir)
+    _guard_checkpoints(params, store, ckpt_dir)
     logger: Any = False
     if live_dir is not None:
         from dvclive.lightning import DVCLiveLogger
@@ -222,10 +222,30 @@ def code_fingerprint(target: str | None = None) -> str:
     return digest.hexdigest()
 
 
-def run_fingerprint(params: dict[str, Any]) -> dict[str, Any]:
-    """What a checkpoint must have been trained with to be resumed: the same code and
-    everything but the epoch budget (extending `max_epochs` and resuming is legitimate)
-    and the downstream evaluation (`train.downstream`, which does not touch training)."""
+def data_fingerprint(store: StoreLike) -> str:
+    """SHA-256 of the attempts a run learns from: F/T samples, attempt bounds, outcomes,
+    experiments and contact indices (a checkpoint of other data must never be resumed:
+    `-S dataset=sim` would otherwise "resume" the real data's finished run)."""
+    import hashlib
+
+    a = store.attempts
+    digest = hashlib.sha256()
+    for array in (
+        np.ascontiguousarray(store.ft),
+        np.ascontiguousarray(store.offsets, dtype=np.int64),
+        a["success"].to_numpy(dtype=bool),
+        a["contact_index"].to_numpy(dtype=np.int64),
+    ):
+        digest.update(array.tobytes())
+    digest.update("\0".join(a["experiment"].astype(str)).encode())
+    return digest.hexdigest()
+
+
+def run_fingerprint(params: dict[str, Any], store: StoreLike) -> dict[str, Any]:
+    """What a checkpoint must have been trained with to be resumed: the same code, the same
+    data and everything but the epoch budget (extending `max_epochs` and resuming is
+    legitimate) and the downstream evaluation (`train.downstream`, which does not touch
+    training)."""
     skip = ("resume", "downstream")
     train = {k: v for k, v in params["train"].items() if k not in skip}
     train["trainer"] = {k: v for k, v in train["trainer"].items() if k != "max_epochs"}
@@ -235,25 +255,28 @@ def run_fingerprint(params: dict[str, Any]) -> dict[str, Any]:
         "window": params["data"]["window"],
         "seed": params["seed"],
         "code": code_fingerprint(params["model"].get("net", {}).get("_target_")),
+        "data": data_fingerprint(store),
     }
 
 
-def _guard_checkpoints(params: dict[str, Any], ckpt_dir: Path) -> None:
-    """Discard checkpoints of a run with other parameters, so they are never resumed."""
+def _guard_checkpoints(params: dict[str, Any], store: StoreLike, ckpt_dir: Path) -> None:
+    """Discard checkpoints of a run with other parameters or data, so they are never resumed."""
     import json
     import shutil
 
     from preempt import io
 
     stamp = ckpt_dir.with_name(ckpt_dir.name + ".json")  # beside, not in, Lightning's dir
-    wanted = run_fingerprint(params)
+    wanted = run_fingerprint(params, store)
     if ckpt_dir.exists() and any(ckpt_dir.glob("*.ckpt")):
         try:
             same = json.loads(stamp.read_text()) == json.loads(json.dumps(wanted))
         except (OSError, json.JSONDecodeError):
             same = False
         if not same:
-            log.warning("%s: checkpoints of a run with other parameters; discarded", ckpt_dir)
+            log.warning(
+                "%s: checkpoints of a run with other parameters or data; discarded", ckpt_dir
+            )
             shutil.rmtree(ckpt_dir)
     io.write_json(stamp, wanted)
 
