@@ -121,7 +121,7 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     axes[0, 0].set_ylabel("force (normalised)")
     axes[1, 0].set_ylabel("torque (normalised)")
     axes[2, 0].set_ylabel("recorded detector output")
-    first_drawn = list(chosen).index(next(t for t, aid in chosen.items() if aid is not None))
+    first_drawn = next(col for col, aid in enumerate(chosen.values()) if aid is not None)
     for row in range(3):  # beside the last column: the traces fill the axes
         axes[row, -1].legend(
             *axes[row, first_drawn].get_legend_handles_labels(),

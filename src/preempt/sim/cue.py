@@ -17,6 +17,7 @@ import argparse
 import logging
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -37,11 +38,8 @@ WINDOWS = ((0, 350), (350, 1000))
 Trace = tuple[np.ndarray, int, bool]  # (ft (n, 6), contact index, failure)
 
 
-def traces_from_store(path: str | Path, experiment: str = "training") -> list[Trace]:
+def _traces(store: Any, experiment: str) -> list[Trace]:
     """(ft, contact index, failure) of the store's attempts of `experiment` with a contact."""
-    from preempt.data.store import Store
-
-    store = Store.load(path)
     rows = store.attempts[store.attempts["experiment"] == experiment]
     return [
         (
@@ -54,21 +52,21 @@ def traces_from_store(path: str | Path, experiment: str = "training") -> list[Tr
     ]
 
 
-def traces_from_raw(folder: str | Path) -> list[Trace]:
-    """The same from a folder of attempt CSVs (contact by the project's contact rule)."""
-    from preempt.data.contact import detect_contact
-    from preempt.data.validate import parse_file
+def traces_from_store(path: str | Path, experiment: str = "training") -> list[Trace]:
+    """The traces of a saved store (stage preprocess's output)."""
+    from preempt.data.store import Store
 
-    out: list[Trace] = []
-    for path in sorted(Path(folder).glob("*.csv")):
-        parsed, problems = parse_file(path)
-        if parsed is None:
-            raise ValueError(f"{path}: {problems[0] if problems else 'unreadable'}")
-        ft = parsed.ft.astype(np.float64)
-        contact = detect_contact(ft[:, 2])
-        if contact >= 0:
-            out.append((ft, contact, parsed.label != 1))
-    return out
+    return _traces(Store.load(path), experiment)
+
+
+def traces_from_raw(folder: str | Path) -> list[Trace]:
+    """The same from a folder of attempt CSVs, parsed as stage preprocess does."""
+    from preempt.data.contact import ContactRule
+    from preempt.data.preprocess import Settings, build_store
+
+    folder = Path(folder)
+    settings = Settings(experiments={"training": folder.name}, contact=ContactRule())
+    return _traces(build_store(folder.parent, settings), "training")
 
 
 def attempt_features(traces: Iterable[Trace]) -> pd.DataFrame:
