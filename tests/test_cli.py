@@ -20,3 +20,21 @@ def test_top_level_help_lists_commands(capsys: pytest.CaptureFixture[str]) -> No
         cli.main(["--help"])
     out = capsys.readouterr().out
     assert all(name in out for name in cli.COMMANDS)
+
+
+def test_top_level_help_imports_no_command_module() -> None:
+    """`preempt --help` stays fast: no command module, nor pandas/torch/scipy, is imported."""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys; from preempt import cli\n"
+        "try:\n    cli.main(['--help'])\nexcept SystemExit:\n    pass\n"
+        "heavy = {'pandas', 'torch', 'scipy', 'matplotlib', 'numpy', 'mujoco'}\n"
+        "mods = {m for m in sys.modules if m.split('.')[0] in heavy}\n"
+        "mods |= {m for m in sys.modules if m.startswith('preempt.') and m not in"
+        " ('preempt.cli', 'preempt.log')}\n"
+        "print(sorted(mods))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[]"

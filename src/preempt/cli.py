@@ -1,9 +1,9 @@
 """The `preempt` command: one subcommand per pipeline stage, plus the user-facing tools.
 
 Each subcommand lives in its own module, which exposes `add_arguments(parser)` and
-`run(args) -> int`; this file only wires them together. Modules keep heavy imports
-(torch, mujoco) inside `run` so that `preempt --help` stays fast. Nothing imports this
-module.
+`run(args) -> int`; this file only wires them together. Only the module of the command
+being run is imported (`preempt --help` imports none), so every other module may import
+what it needs at its top. Nothing imports this module.
 """
 
 from __future__ import annotations
@@ -41,21 +41,34 @@ COMMANDS: dict[str, tuple[str, str]] = {
 log = logging.getLogger("preempt")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The full argument parser (every subcommand imported, so every --help works)."""
+def _chosen(argv: Sequence[str]) -> str | None:
+    """The subcommand named on the command line (the first word that is one), if any."""
+    return next((word for word in argv if word in COMMANDS), None)
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argument parser; only `command`'s module is imported and given its arguments."""
     parser = argparse.ArgumentParser(
         prog="preempt",
         description="Decide when a robot should give up on a failing attempt "
         "(Watson & Correll's preemptive makespan model, reproduced).",
+        epilog="Example: preempt makespan reactive --p-success 0.5 --mts 32 --mtf 69\n"
+        "Every command has --help with an example.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     parser.add_argument("--version", action="version", version=f"preempt {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="debug logging")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name, (module_name, help_text) in COMMANDS.items():
+        if name != command:
+            sub.add_parser(name, help=help_text)
+            continue
         module = importlib.import_module(module_name)
-        doc = (module.__doc__ or help_text).strip()
         cmd = sub.add_parser(
-            name, help=help_text, description=doc, formatter_class=argparse.RawTextHelpFormatter
+            name,
+            help=help_text,
+            description=(module.__doc__ or help_text).strip(),
+            formatter_class=argparse.RawTextHelpFormatter,
         )
         module.add_arguments(cmd)
         cmd.set_defaults(_run=module.run)
@@ -64,7 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser(_chosen(argv)).parse_args(argv)
     plog.setup(args.verbose)
     try:
         return int(args._run(args) or 0)
