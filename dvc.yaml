@@ -386,7 +386,7 @@ stages:
     cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
       metrics/results/train.json metrics/results/ablation.json metrics/results/detect.json
       metrics/results/zoo.json metrics/results/sim_calibration.json
-      metrics/results/sim_closed_loop.json
+      metrics/results/sim_closed_loop.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
@@ -398,7 +398,8 @@ stages:
       - metrics/results/zoo.json
       - metrics/results/sim_calibration.json
       - metrics/results/sim_closed_loop.json
-      - src/preempt/report.py
+      - src/preempt/stages/report.py
+      - src/preempt/report
       - src/preempt/results.py
     metrics:
       - paper_figures/results.json:

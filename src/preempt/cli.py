@@ -16,6 +16,7 @@ from collections.abc import Sequence
 
 from preempt import __version__
 from preempt import log as plog
+from preempt.io import OutputError
 
 #: name -> (module, one-line help). Order is the order shown by --help.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -31,7 +32,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "zoo-train": ("preempt.zoo.train", "stage: train one zoo model with its budget; export it"),
     "zoo": ("preempt.zoo.stage", "stage: every zoo model, paper and CV-selected rules; the best"),
     "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
-    "report": ("preempt.report", "stage: merge results fragments into results.json/.md"),
+    "report": ("preempt.stages.report", "stage: merge results fragments into results.json/.md"),
     "sim-calibrate": ("preempt.sim.command", "stage: simulated success rate vs pose noise"),
     "collect": ("preempt.sim.collect_command", "simulate BT attempts into dataset-style CSVs"),
     "sim-closed-loop": ("preempt.sim.closed_loop_command", "stage: sim detector, both policies"),
@@ -82,6 +83,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     plog.setup(args.verbose)
     try:
         return int(args._run(args) or 0)
+    except OutputError as err:  # an output preempt will not overwrite: say so in one line
+        log.error("%s", err)
+        return 2
     except KeyboardInterrupt:
         log.error("interrupted; outputs are written atomically, so nothing half-written is left")
         return 130

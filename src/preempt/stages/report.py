@@ -1,0 +1,83 @@
+"""Stage `report`: the results table from every stage's metrics.
+
+Builds each section of `preempt.report` (in its `SECTIONS` order) from the metrics JSON
+named by `--input KEY=PATH`, merges them with any legacy fragments given as positional
+paths, and writes `paper_figures/results.json` (a list of rows `{id, quantity, paper,
+reproduced, unit, note}`), its rendering `results.md` and the keyed metrics file that
+`dvc metrics show` lists.
+
+Example:
+  preempt report --input experiment_stats=metrics/experiment_stats.json \\
+      --params params.yaml --json paper_figures/results.json \\
+      --md paper_figures/results.md --metrics paper_figures/metrics.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+from pathlib import Path
+from typing import Any
+
+from preempt import config, results
+from preempt.report import SECTIONS
+
+log = logging.getLogger(__name__)
+
+
+def _key_path(text: str) -> tuple[str, Path]:
+    key, sep, path = text.partition("=")
+    if not sep or not key or not path:
+        raise argparse.ArgumentTypeError(f"expected KEY=PATH, got {text!r}")
+    return key, Path(path)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "fragments", nargs="*", type=Path, help="results fragments of stages not yet in report/"
+    )
+    parser.add_argument(
+        "--input",
+        type=_key_path,
+        action="append",
+        default=[],
+        metavar="KEY=PATH",
+        help="a stage's metrics JSON, by the key its report section reads (repeatable)",
+    )
+    parser.add_argument("--params", type=Path, required=True, help="params.yaml")
+    parser.add_argument("--json", type=Path, required=True, help="results.json to write")
+    parser.add_argument("--md", type=Path, required=True, help="results.md to write")
+    parser.add_argument(
+        "--metrics", type=Path, required=True, help="{id: {reproduced, paper}} for dvc metrics"
+    )
+
+
+def read_inputs(pairs: list[tuple[str, Path]]) -> dict[str, Any]:
+    """Parse every input file, by key; a missing or malformed one is a one-line error."""
+    metrics: dict[str, Any] = {}
+    for key, path in pairs:
+        if key in metrics:
+            raise SystemExit(f"report: --input {key} given twice")
+        try:
+            metrics[key] = json.loads(path.read_text())
+        except (OSError, ValueError) as err:
+            raise SystemExit(f"report: {path}: cannot read metrics ({err})") from err
+    return metrics
+
+
+def build(metrics: dict[str, Any], params: dict[str, Any]) -> list[results.Fragment]:
+    """Every section of `preempt.report`, in table order."""
+    return [section.fragment(metrics, params) for section in SECTIONS]
+
+
+def run(args: argparse.Namespace) -> int:
+    params = config.load_params(args.params)
+    built = build(read_inputs(args.input), params)
+    table = results.merge([*built, *(results.Fragment.read(p) for p in args.fragments)])
+    missing = [r.id for r in table.rows if r.reproduced is None]
+    results.write_table(table, args.json, args.md, args.metrics)
+    log.info("wrote %s and %s: %d rows", args.json, args.md, len(table.rows))
+    if missing:
+        log.warning("rows without a reproduced value: %s", ", ".join(missing))
+    return 0
