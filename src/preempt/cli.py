@@ -16,7 +16,6 @@ from collections.abc import Sequence
 
 from preempt import __version__
 from preempt import log as plog
-from preempt.io import OutputError
 
 #: name -> (module, one-line help). Order is the order shown by --help.
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -81,6 +80,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(_chosen(argv)).parse_args(argv)
     plog.setup(args.verbose)
+    from preempt.io import OutputError  # after parsing: `--help` imports no command's code
+
     try:
         return int(args._run(args) or 0)
     except OutputError as err:  # an output preempt will not overwrite: say so in one line
