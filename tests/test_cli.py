@@ -33,7 +33,7 @@ def test_top_level_help_imports_no_command_module() -> None:
         "heavy = {'pandas', 'torch', 'scipy', 'matplotlib', 'numpy', 'mujoco'}\n"
         "mods = {m for m in sys.modules if m.split('.')[0] in heavy}\n"
         "mods |= {m for m in sys.modules if m.startswith('preempt.') and m not in"
-        " ('preempt.cli', 'preempt.log')}\n"
+        " ('preempt.cli', 'preempt.log', 'preempt.errors')}\n"
         "print(sorted(mods))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

@@ -13,7 +13,7 @@ from preempt import config
 def test_params_yaml_equals_composition_of_conf(project_root: Path) -> None:
     committed = yaml.safe_load((project_root / "params.yaml").read_text())
     assert committed == config.compose(config_dir=project_root / "conf"), (
-        "params.yaml is stale: run `preempt compose-params` after editing conf/"
+        "params.yaml is stale: run `preempt compose_params` after editing conf/"
     )
 
 

@@ -16,14 +16,21 @@ from collections.abc import Sequence
 
 from preempt import __version__
 from preempt import log as plog
+from preempt.errors import UserError
 
 #: name -> (module, one-line help). Order is the order shown by --help.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "compose-params": ("preempt.stages.compose", "write params.yaml from conf/ (as DVC does)"),
+    "compose_params": (
+        "preempt.stages.compose_params",
+        "write params.yaml from conf/ (as DVC does)",
+    ),
     "fetch": ("preempt.data.cli_fetch", "stage: fetch and verify the dataset into data/raw"),
     "validate": ("preempt.data.cli_validate", "check attempt CSVs; print file:line: problem"),
     "preprocess": ("preempt.data.cli_preprocess", "stage: attempt CSVs -> the Parquet store"),
-    "experiment-stats": ("preempt.stats", "stage: the paper's experimental statistics"),
+    "experiment_stats": (
+        "preempt.stages.experiment_stats",
+        "stage: the paper's experimental statistics",
+    ),
     "train": ("preempt.train", "stage: train the FCN failure predictor; export the detector"),
     "train-aggregate": ("preempt.training.aggregate", "tabulate a training sweep: mean ± SD"),
     "train-ablation": ("preempt.training.ablation", "stage: the training ablation grid + table"),
@@ -80,11 +87,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser(_chosen(argv)).parse_args(argv)
     plog.setup(args.verbose)
-    from preempt.io import OutputError  # after parsing: `--help` imports no command's code
-
     try:
         return int(args._run(args) or 0)
-    except OutputError as err:  # an output preempt will not overwrite: say so in one line
+    except UserError as err:  # a bad file, flag, key or output: one line, no traceback
         log.error("%s", err)
         return 2
     except KeyboardInterrupt:

@@ -13,21 +13,26 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from hydra import compose as hydra_compose
+from hydra import initialize_config_dir
+from hydra.errors import HydraException
+from omegaconf import OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
+from preempt import schema
 from preempt.paths import CONF_DIR, PARAMS_FILE
+from preempt.schema import ConfigError
 
-
-class ConfigError(ValueError):
-    """A parameter file is missing, malformed or lacks a required key."""
+__all__ = ["ConfigError", "compose", "dump_params", "load_params", "section"]
 
 
 def load_params(path: str | Path = PARAMS_FILE) -> dict[str, Any]:
-    """Read the composed parameters (`params.yaml`) with `yaml.safe_load`."""
+    """Read the composed parameters (`params.yaml`) with `yaml.safe_load`; check the schema."""
     path = Path(path)
     if not path.exists():
         raise ConfigError(
             f"{path}: parameter file not found; run from the project root, or regenerate it "
-            "with `preempt compose-params`"
+            "with `preempt compose_params`"
         )
     try:
         params = yaml.safe_load(path.read_text())
@@ -35,7 +40,7 @@ def load_params(path: str | Path = PARAMS_FILE) -> dict[str, Any]:
         raise ConfigError(f"{path}: not valid YAML: {err}") from err
     if not isinstance(params, dict):
         raise ConfigError(f"{path}: expected a mapping at the top level")
-    return params
+    return schema.validate(params, str(path))
 
 
 def section(params: dict[str, Any], *keys: str) -> Any:
@@ -50,14 +55,15 @@ def section(params: dict[str, Any], *keys: str) -> Any:
 
 
 def compose(overrides: Sequence[str] = (), config_dir: Path = CONF_DIR) -> dict[str, Any]:
-    """Compose `conf/config.yaml` with Hydra, exactly as `dvc exp run` does."""
-    from hydra import compose as hydra_compose
-    from hydra import initialize_config_dir
-    from omegaconf import OmegaConf
-
-    with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
-        cfg = hydra_compose(config_name="config", overrides=list(overrides))
-    return OmegaConf.to_container(cfg, resolve=True)  # type: ignore[return-value]
+    """Compose `conf/config.yaml` with Hydra, exactly as `dvc exp run` does; check the schema."""
+    source = f"{config_dir}" + (f" with {' '.join(overrides)}" if overrides else "")
+    try:
+        with initialize_config_dir(config_dir=str(config_dir.resolve()), version_base=None):
+            cfg = hydra_compose(config_name="config", overrides=list(overrides))
+        params = OmegaConf.to_container(cfg, resolve=True)
+    except (HydraException, OmegaConfBaseException) as err:
+        raise ConfigError(f"{source}: {str(err).splitlines()[0]}") from err
+    return schema.validate(params, source)  # type: ignore[arg-type]
 
 
 def dump_params(params: dict[str, Any]) -> str:
