@@ -21,6 +21,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
+from preempt import io
 from preempt.paths import PARAMS_FILE, RESULTS_FRAGMENT_DIR, STORE_DIR
 
 log = logging.getLogger(__name__)
@@ -44,6 +45,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--params", type=Path, default=PARAMS_FILE, help="params.yaml")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 def results_fragment(params: dict[str, Any]) -> Any:
@@ -89,7 +91,6 @@ def run_one(
     """Load the Store, fit, export (torch models) and write the metrics JSON."""
     import torch
 
-    from preempt import io
     from preempt.data.store import Store
     from preempt.training.fit import export, fit
 
@@ -128,15 +129,16 @@ def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     for key in ("model", "train", "data", "seed"):
         config.section(params, key)
-    run_one(
-        params,
-        args.store,
-        args.work_dir,
-        args.out,
-        args.metrics,
-        args.live_dir,
-        progress=not args.no_progress,
-    )
+    with io.output_dirs(args.out, force=args.force):  # refused before, not after, training
+        run_one(
+            params,
+            args.store,
+            args.work_dir,
+            args.out,
+            args.metrics,
+            args.live_dir,
+            progress=not args.no_progress,
+        )
     results_fragment(params).write(args.results)
     log.info("wrote %s", args.results)
     return 0

@@ -21,10 +21,18 @@ from preempt import cli
 from preempt.data import fetch as fetch_mod
 from preempt.data.fetch import FetchError, Source, fetch
 from preempt.data.synthetic import SyntheticDataset, manifest_text, write_archive
+from preempt.io import MARKER
 
 
 def n_manifest(ds: SyntheticDataset) -> int:
     return len(ds.manifest.read_text().splitlines())
+
+
+def installed(out: Path) -> str:
+    """The manifest of a fetched folder, less the marker of preempt's outputs (it holds one)."""
+    assert (out / MARKER).is_file()
+    lines = manifest_text(out).splitlines(keepends=True)
+    return "".join(line for line in lines if not line.endswith(f"  {MARKER}\n"))
 
 
 def test_fetch_from_mirror_installs_verified_files(
@@ -32,7 +40,7 @@ def test_fetch_from_mirror_installs_verified_files(
 ) -> None:
     out = tmp_path / "data" / "raw"
     assert fetch(source, out, synthetic.mirror) == n_manifest(synthetic)
-    assert manifest_text(out) == synthetic.manifest.read_text()
+    assert installed(out) == synthetic.manifest.read_text()
     # nothing but data/raw is left next to it (no temporary folder, no download)
     assert [p.name for p in out.parent.iterdir()] == ["raw"]
 
@@ -90,7 +98,7 @@ def test_default_path_downloads_over_http(
     upstream = replace(source, archive_url=f"{http_mirror}/{top}.tar.gz")
     out = tmp_path / "raw"
     assert fetch(upstream, out, None) == n_manifest(synthetic)
-    assert manifest_text(out) == synthetic.manifest.read_text()
+    assert installed(out) == synthetic.manifest.read_text()
     assert [p.name for p in tmp_path.iterdir()] == ["raw"]
 
 
@@ -294,6 +302,6 @@ def test_fetch_command_uses_the_mirror_variable(
     args = ["fetch", "--out", str(tmp_path / "raw"), "--params", str(tmp_path / "params.yaml")]
     monkeypatch.setenv("PREEMPT_DATA_MIRROR", str(synthetic.mirror))
     assert cli.main(args) == 0
-    assert manifest_text(tmp_path / "raw") == synthetic.manifest.read_text()
+    assert installed(tmp_path / "raw") == synthetic.manifest.read_text()
     monkeypatch.setenv("PREEMPT_DATA_MIRROR", str(tmp_path / "nowhere"))
     assert cli.main(args) == 1

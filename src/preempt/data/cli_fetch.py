@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import logging
 
+from preempt import io
 from preempt.paths import PARAMS_FILE, RAW_DIR
 
 log = logging.getLogger(__name__)
@@ -18,6 +19,7 @@ log = logging.getLogger(__name__)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default=str(RAW_DIR), help="where the dataset goes (data/raw)")
     parser.add_argument("--params", default=str(PARAMS_FILE), help="parameter file")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -27,7 +29,8 @@ def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     source = Source.from_params(config.section(params, "data", "source"))
     try:
-        fetch(source, args.out, mirror_from_env())
+        with io.output_dirs(args.out, force=args.force):
+            fetch(source, args.out, mirror_from_env())
     except FetchError as err:
         log.error("%s", err)
         return 1

@@ -16,6 +16,8 @@ import argparse
 import logging
 from pathlib import Path
 
+from preempt import io
+
 log = logging.getLogger(__name__)
 
 
@@ -35,21 +37,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--params", type=Path, default=None, help="params.yaml")
     parser.add_argument("--workers", type=int, default=None, help="override workers")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 def run(args: argparse.Namespace) -> int:
-    from preempt import config, io
+    from preempt import config
     from preempt.sim.closed_loop import closed_loop, results_fragment
 
     params = config.load_params(args.params) if args.params else config.load_params()
-    metrics, table, attempts = closed_loop(
-        params,
-        args.raw,
-        args.model_dir,
-        workers=args.workers,
-        progress=not args.no_progress,
-        preemptive_raw=args.preemptive_raw,
-    )
+    folders = (args.model_dir, args.preemptive_raw)
+    io.check_distinct(folders, [args.raw])
+    io.check_output_files(args.out, args.episodes, args.attempts, args.results)
+    with io.output_dirs(*folders, force=args.force):  # refused before the hours of work
+        metrics, table, attempts = closed_loop(
+            params,
+            args.raw,
+            args.model_dir,
+            workers=args.workers,
+            progress=not args.no_progress,
+            preemptive_raw=args.preemptive_raw,
+        )
     io.write_json(args.out, metrics)
     with io.atomic_path(args.episodes) as tmp:
         table.to_csv(tmp, index=False, float_format="%.6g", lineterminator="\n")

@@ -23,8 +23,14 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+from preempt import io
+
+if TYPE_CHECKING:
+    from preempt.sim.config import SimConfig
 
 log = logging.getLogger(__name__)
 
@@ -60,6 +66,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--summary", type=Path, default=None, help="also write the summary JSON here (metrics)"
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int, dict[str, Any]]:
@@ -89,8 +96,65 @@ def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int
     return cfg, int(seed), plan
 
 
+def argument_problem(args: argparse.Namespace) -> str | None:
+    """What is wrong with the arguments alone (None: nothing), found before any simulation."""
+    for name in ("attempts", "episodes"):
+        value = getattr(args, name)
+        if value is not None and value < 0:
+            return f"--{name} must be >= 0, got {value}"
+    if args.workers is not None and args.workers < 1:
+        return f"--workers must be >= 1, got {args.workers}"
+    if args.noise_mm is not None and not (math.isfinite(args.noise_mm) and args.noise_mm >= 0):
+        return f"--noise-mm must be a finite SD >= 0, got {args.noise_mm}"
+    if args.policy == "preemptive" and args.model is None:
+        return "--policy preemptive needs --model (a trained detector)"
+    if args.model is not None and not args.model.is_file():
+        return f"--model {args.model}: no such file"
+    for path in args.merge or []:
+        if not path.is_file():
+            return f"--merge {path}: no such file"
+    if args.shard is not None:
+        if args.shards < 1 or not 0 <= args.shard < args.shards:
+            return f"--shard must be in [0, --shards={args.shards}), got {args.shard}"
+        if args.merge is not None:
+            return "--shard and --merge exclude each other"
+        if args.shard_out is None:
+            return "--shard needs --shard-out FILE"
+    elif args.out is None:
+        return "--out is required (except with --shard)"
+    return None
+
+
 def run(args: argparse.Namespace) -> int:
-    from preempt import config, io
+    from preempt import config
+
+    params = config.load_params(args.params) if args.params else config.load_params()
+    problem = argument_problem(args)
+    if problem is None:
+        cfg, seed, plan = settings(params, args)
+        workers = cfg.collect.workers if args.workers is None else args.workers
+        if workers < 1:
+            problem = f"sim.collect.workers must be >= 1, got {workers}"
+        elif not plan and args.merge is None:
+            problem = "nothing to simulate: --attempts and --episodes are both 0"
+    if problem is not None:
+        log.error("collect: %s", problem)
+        return 2
+    out = None if args.shard is not None else args.out
+    io.check_output_files(args.summary, args.shard_out)
+    with io.output_dirs(out, force=args.force):  # refused before, not after, the simulation
+        return _collect(args, params, cfg, seed, plan, workers)
+
+
+def _collect(
+    args: argparse.Namespace,
+    params: dict[str, Any],
+    cfg: SimConfig,
+    seed: int,
+    plan: dict[str, Any],
+    workers: int,
+) -> int:
+    """Simulate (or merge shards), then write the shard file or the dataset folder."""
     from preempt.sim.collect import (
         dataset_folders,
         load_shards,
@@ -100,34 +164,30 @@ def run(args: argparse.Namespace) -> int:
         write_collection,
     )
 
-    params = config.load_params(args.params) if args.params else config.load_params()
-    cfg, seed, plan = settings(params, args)
     folders = dataset_folders(params)
     factory = None
     if args.model is not None:
+        from preempt.detect.scorer import ModelFileError, load_scorer
         from preempt.sim.closed_loop import DetectorFactory
 
+        try:  # refused here, once: a worker process failing to load it would be restarted
+            load_scorer(args.model)
+        except ModelFileError as err:
+            raise SystemExit(f"preempt collect: {err}") from err
         factory = DetectorFactory.from_params(args.model, params)
-    workers = cfg.collect.workers if args.workers is None else args.workers
     if args.merge is not None:
         results = load_shards(args.merge)
     else:
         units = plan_units(plan)
         if args.shard is not None:
-            if not 0 <= args.shard < args.shards:
-                raise SystemExit(f"--shard must be in [0, {args.shards}), got {args.shard}")
             units = units[args.shard :: args.shards]
         results = run_units(cfg, units, seed, workers, factory, progress=not args.no_progress)
         if args.shard is not None:
-            if args.shard_out is None:
-                raise SystemExit("--shard needs --shard-out FILE")
             save_shard(results, args.shard_out)
             log.info(
                 "shard %d/%d: %d units -> %s", args.shard, args.shards, len(units), args.shard_out
             )
             return 0
-    if args.out is None:
-        raise SystemExit("--out is required (except with --shard)")
     summary = write_collection(
         args.out, results, folders, seed=seed, cfg=cfg, plan=plan, merged_shards=args.merge
     )

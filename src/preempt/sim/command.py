@@ -15,6 +15,8 @@ import argparse
 import logging
 from pathlib import Path
 
+from preempt import io
+
 log = logging.getLogger(__name__)
 
 
@@ -42,6 +44,10 @@ def run(args: argparse.Namespace) -> int:
     if "sim" not in params:
         raise SystemExit("params.yaml has no `sim` section: run `preempt compose-params`")
     cfg = SimConfig.from_mapping(params["sim"])
+    # files into --out (the folder itself is never replaced): refused before the sweep
+    io.check_output_files(args.out / "calibration.csv", args.out / "calibration.json", args.results)
+    if args.render is not None:
+        io.check_files_dir(args.render)
     if args.attempts is not None:
         cfg = replace(cfg, calibration=replace(cfg.calibration, attempts=args.attempts))
     rows, summary = calibrate(cfg, seed=int(params.get("seed", 0)), workers=args.workers)

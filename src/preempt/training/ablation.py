@@ -21,13 +21,13 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import shutil
 import subprocess
 import sys
 import time
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from preempt import io
 from preempt.paths import PARAMS_FILE, RESULTS_FRAGMENT_DIR, STORE_DIR
 
 if TYPE_CHECKING:
@@ -63,7 +63,10 @@ ROWS = {
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--store", type=Path, default=STORE_DIR, help="the Store (data/store)")
     parser.add_argument(
-        "--runs", type=Path, default=Path("runs/ablation"), help="Hydra sweep dir (replaced)"
+        "--runs",
+        type=Path,
+        default=Path("runs/ablation"),
+        help="Hydra sweep dir (replaced if preempt wrote it, or with --force)",
     )
     parser.add_argument(
         "--out", type=Path, default=Path("metrics/ablation"), help="summary + comparison"
@@ -75,6 +78,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="results rows ablation_<id>_*",
     )
     parser.add_argument("--params", type=Path, default=PARAMS_FILE, help="params.yaml")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 #: sections of params.yaml whose values are passed to every job (the jobs compose conf/,
@@ -253,13 +257,15 @@ def results_fragment(
 
 
 def run(args: argparse.Namespace) -> int:
-    from preempt import config, io
+    from preempt import config
     from preempt.training.aggregate import load_jobs, write_summary
 
     params = config.load_params(args.params)
     ablation = config.section(params, "ablation")
-    if args.runs.exists():
-        shutil.rmtree(args.runs)  # a stage output: never mix jobs of two runs
+    io.check_distinct([args.runs], [args.store, args.params])
+    io.check_files_dir(args.out)
+    io.check_output_files(args.results)
+    io.reset_dir(args.runs, force=args.force)  # never mix jobs of two runs
     cmd = sweep_command(ablation, args.store, args.runs, pinned_overrides(params))
     log.info("ablation: %s", " ".join(cmd))
     t0 = time.perf_counter()

@@ -262,13 +262,13 @@ def run_fingerprint(params: dict[str, Any], store: StoreLike) -> dict[str, Any]:
 def _guard_checkpoints(params: dict[str, Any], store: StoreLike, ckpt_dir: Path) -> None:
     """Discard checkpoints of a run with other parameters or data, so they are never resumed."""
     import json
-    import shutil
 
     from preempt import io
 
     stamp = ckpt_dir.with_name(ckpt_dir.name + ".json")  # beside, not in, Lightning's dir
     wanted = run_fingerprint(params, store)
-    if ckpt_dir.exists() and any(ckpt_dir.glob("*.ckpt")):
+    ours = [ckpt_dir / "best.ckpt", ckpt_dir / "last.ckpt"]  # all that fit writes there
+    if any(p.is_file() for p in ours):
         try:
             same = json.loads(stamp.read_text()) == json.loads(json.dumps(wanted))
         except (OSError, json.JSONDecodeError):
@@ -277,7 +277,8 @@ def _guard_checkpoints(params: dict[str, Any], store: StoreLike, ckpt_dir: Path)
             log.warning(
                 "%s: checkpoints of a run with other parameters or data; discarded", ckpt_dir
             )
-            shutil.rmtree(ckpt_dir)
+            for path in ours:  # only these two files: the folder may hold someone else's
+                path.unlink(missing_ok=True)
     io.write_json(stamp, wanted)
 
 

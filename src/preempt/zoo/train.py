@@ -18,6 +18,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from preempt import io
 from preempt.paths import PARAMS_FILE, STORE_DIR
 
 log = logging.getLogger(__name__)
@@ -30,6 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--metrics", type=Path, required=True, help="training metrics JSON")
     parser.add_argument("--params", type=Path, default=PARAMS_FILE, help="params.yaml")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,7 +46,10 @@ def run(args: argparse.Namespace) -> int:
     eff = model_params(params, args.name)
     eff["train"]["resume"] = False
     t0 = time.perf_counter()
-    with tempfile.TemporaryDirectory(prefix=f"zoo-{args.name}-") as work:
+    with (
+        io.output_dirs(args.out, force=args.force),
+        tempfile.TemporaryDirectory(prefix=f"zoo-{args.name}-") as work,
+    ):
         metrics = run_one(
             eff,
             args.store,
