@@ -37,22 +37,29 @@ stages:
       - ${dataset.store}
 
   experiment_stats:
-    cmd: preempt experiment-stats --store ${dataset.store} --out metrics/experiment_stats.json
-      --results metrics/results/experiment_stats.json
+    cmd: preempt experiment_stats --store ${dataset.store} --params params.yaml
+      --out metrics/experiment_stats.json
     deps:
       - ${dataset.store}
-      - src/preempt/stats.py
-      - src/preempt/paper.py
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/experiment_stats.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/experiment_stats.py
+      - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
     params:
       - data.sample_period_s
       - stats
       - seed
     metrics:
       - metrics/experiment_stats.json:
-          cache: false
-    outs:
-      - metrics/results/experiment_stats.json:
           cache: false
 
   # The FCN failure predictor (default: the paper's configuration; `dvc exp run -S
@@ -383,14 +390,14 @@ stages:
           cache: false
 
   report:
-    cmd: preempt report metrics/results/experiment_stats.json metrics/results/makespan.json
-      metrics/results/train.json metrics/results/ablation.json metrics/results/detect.json
-      metrics/results/zoo.json metrics/results/sim_calibration.json
+    cmd: preempt report --input experiment_stats=metrics/experiment_stats.json
+      metrics/results/makespan.json metrics/results/train.json metrics/results/ablation.json
+      metrics/results/detect.json metrics/results/zoo.json metrics/results/sim_calibration.json
       metrics/results/sim_closed_loop.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
-      - metrics/results/experiment_stats.json
+      - metrics/experiment_stats.json
       - metrics/results/makespan.json
       - metrics/results/train.json
       - metrics/results/ablation.json
@@ -401,6 +408,7 @@ stages:
       - src/preempt/stages/report.py
       - src/preempt/report
       - src/preempt/results.py
+      - src/preempt/paper.py
     metrics:
       - paper_figures/results.json:
           cache: false

@@ -12,5 +12,7 @@ from __future__ import annotations
 
 from types import ModuleType
 
+from preempt.report import experiment_stats
+
 #: the builder modules, in the order of the results table
-SECTIONS: tuple[ModuleType, ...] = ()
+SECTIONS: tuple[ModuleType, ...] = (experiment_stats,)
