@@ -17,6 +17,7 @@ import yaml
 from preempt import config
 from preempt.cli import main as cli_main
 from preempt.data.store import Store
+from preempt.io import MARKER
 from preempt.training.fit import export, fit
 
 from .conftest import tiny_params
@@ -179,7 +180,8 @@ def test_train_stage_writes_model_metrics_and_results_row(store_dir: Path, tmp_p
         ]
     )  # fmt: skip
     assert rc == 0
-    assert {p.name for p in (tmp_path / "models").iterdir()} == {"model.pt", "detector.onnx"}
+    exported = {p.name for p in (tmp_path / "models").iterdir()}
+    assert exported == {"model.pt", "detector.onnx", MARKER}
     metrics = json.loads((tmp_path / "metrics" / "train.json").read_text())
     assert metrics["model"] == "paper_fcn" and metrics.keys() >= VAL_KEYS
     rows = json.loads((tmp_path / "results" / "train.json").read_text())["rows"]

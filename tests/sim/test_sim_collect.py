@@ -238,15 +238,17 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
         for p in (tmp_path / "closed_loop_raw").rglob("*")
         if p.is_file()
     )
-    assert ours == theirs and len(ours) == len(written_pre) + 1  # + the manifest
+    assert ours == theirs and len(ours) == len(written_pre) + 2  # + manifest and io.MARKER
     for rel in ours:
         assert (pre / rel).read_bytes() == (tmp_path / "closed_loop_raw" / rel).read_bytes()
 
 
-def test_preemptive_collection_needs_a_detector(tmp_path: Path) -> None:
+def test_preemptive_collection_needs_a_detector(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     from preempt.cli import main
 
     argv = ["collect", "--out", str(tmp_path / "x"), "--params", str(_params(tmp_path))]
-    with pytest.raises(SystemExit, match="--policy preemptive needs --model"):
-        main([*argv, "--policy", "preemptive", "--episodes", "1"])
+    assert main([*argv, "--policy", "preemptive", "--episodes", "1"]) == 2
+    assert "--policy preemptive needs --model" in caplog.text
     assert not (tmp_path / "x").exists()
