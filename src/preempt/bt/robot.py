@@ -26,9 +26,6 @@ import numpy as np
 Decision = Literal["Pos", "Neg"]
 DECISIONS: tuple[Decision, ...] = ("Pos", "Neg")
 
-#: Column order of a wrench, as in the dataset's CSVs.
-WRENCH_COLUMNS: tuple[str, ...] = ("F_x", "F_y", "F_z", "T_x", "T_y", "T_z")
-
 
 @dataclass(frozen=True)
 class Pose:

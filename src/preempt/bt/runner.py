@@ -23,8 +23,9 @@ import numpy as np
 import pandas as pd
 from py_trees.common import Status
 
-from preempt.bt.robot import WRENCH_COLUMNS, Classifier, Decision, Robot
+from preempt.bt.robot import Classifier, Decision, Robot
 from preempt.bt.tree import Policy, PreemptiveTree, TwistInsertParams, build_tree
+from preempt.columns import FT_COLUMNS
 
 __all__ = ["DEFAULT_PERIOD_S", "AttemptRecord", "Outcome", "run_attempt", "run_tree"]
 
@@ -80,7 +81,7 @@ class AttemptRecord:
         """
         s = self.samples
         data: dict[str, np.ndarray] = {"Timestamp": s["t"]}
-        data.update({name: s["wrench"][:, i] for i, name in enumerate(WRENCH_COLUMNS)})
+        data.update({name: s["wrench"][:, i] for i, name in enumerate(FT_COLUMNS)})
         data["label"] = np.full(len(s["t"]), self.label, dtype=np.int8)
         data["p_success"] = s["detector"][:, 0]
         data["p_failure"] = s["detector"][:, 1]

@@ -26,11 +26,10 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt.columns import OUTCOMES as CELLS
 from preempt.data.episodes import attempt_durations
 from preempt.data.store import Store
 from preempt.detect.rule import NEG, NONE, POS
-
-CELLS: tuple[str, ...] = ("tp", "fn", "tn", "fp", "ncs", "ncf")
 
 
 def sample_times(

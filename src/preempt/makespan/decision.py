@@ -24,11 +24,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from preempt.columns import FAILURE_OUTCOMES, OUTCOMES, SUCCESS_OUTCOMES
 from preempt.makespan import formulas
 from preempt.makespan.params import (
-    FAILURE_OUTCOMES,
-    OUTCOMES,
-    SUCCESS_OUTCOMES,
     MakespanInputError,
     check_time,
 )

@@ -13,14 +13,10 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from preempt.columns import OUTCOMES
+
 #: Probabilities must sum to 1 within this tolerance (inputs are often rounded counts).
 DIST_TOL = 1e-6
-
-#: The six outcomes of an attempt under a predictor, in the paper's order.
-OUTCOMES: tuple[str, ...] = ("tp", "fn", "tn", "fp", "ncs", "ncf")
-#: Outcomes whose attempt truly succeeds (the reactive success set).
-SUCCESS_OUTCOMES: tuple[str, ...] = ("tp", "fn", "ncs")
-FAILURE_OUTCOMES: tuple[str, ...] = ("tn", "fp", "ncf")
 
 
 class MakespanInputError(ValueError):

@@ -30,7 +30,8 @@ import numpy as np
 import pandas as pd
 
 from preempt import io
-from preempt.bt.robot import WRENCH_COLUMNS, Classifier, Decision
+from preempt.bt.robot import Classifier, Decision
+from preempt.columns import FT_COLUMNS
 from preempt.sim.config import SimConfig
 
 if TYPE_CHECKING:
@@ -270,7 +271,7 @@ def load_shards(paths: Sequence[Path]) -> list[list[SimAttempt]]:
     Each unit must appear exactly once over all shards.
     """
     keys = ["experiment", "unit", "attempt"]
-    frame_columns = ["Timestamp", *WRENCH_COLUMNS, "label", "p_success", "p_failure", "decision"]
+    frame_columns = ["Timestamp", *FT_COLUMNS, "label", "p_success", "p_failure", "decision"]
     units: dict[tuple[str, int], list[SimAttempt]] = {}
     for path in paths:
         table = pd.read_parquet(path)
@@ -311,7 +312,7 @@ def attempt_csv(attempt: SimAttempt, start: datetime, policy: str) -> str:
     t = f["Timestamp"].to_numpy() - f["Timestamp"].to_numpy()[0]
     stamps = pd.Series(pd.Timestamp(start) + pd.to_timedelta(np.round(t, 6), unit="s"))
     out = pd.DataFrame({"Timestamp": stamps.dt.strftime("%Y-%m-%d %H:%M:%S.%f") + "+00:00"})
-    for name in WRENCH_COLUMNS:
+    for name in FT_COLUMNS:
         out[name] = f[name].to_numpy()
     out["label"] = attempt.label
     if policy == "reactive":

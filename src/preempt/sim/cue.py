@@ -22,6 +22,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt.columns import FT_COLUMNS as CHANNELS
+
 __all__ = [
     "attempt_features",
     "feature_auc",
@@ -32,7 +34,6 @@ __all__ = [
 
 log = logging.getLogger(__name__)
 
-CHANNELS = ("F_x", "F_y", "F_z", "T_x", "T_y", "T_z")
 #: windows in samples after contact (50 Hz): the first 7 s window, then 7-20 s
 WINDOWS = ((0, 350), (350, 1000))
 Trace = tuple[np.ndarray, int, bool]  # (ft (n, 6), contact index, failure)

@@ -26,9 +26,10 @@ from typing import Any
 
 import numpy as np
 
+from preempt.columns import OUTCOMES as CELLS
+
 log = logging.getLogger(__name__)
 
-CELLS = ("tp", "fn", "tn", "fp", "ncs", "ncf")
 #: the downstream keys of one scope (prefix `val_` or `test_`), for tables
 KEYS = (
     *(f"detect_{c}" for c in CELLS),
