@@ -227,6 +227,21 @@ def test_atomic_path_cleans_only_dead_writers_temporary_files(tmp_path: Path) ->
     assert not dead.exists() and live.exists()
 
 
+def test_a_datasets_files_do_not_rescan_the_folder_per_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Inside an unfinished atomic_dir temporary (ours, alive) there is nothing stale: the
+    thousands of CSVs of a simulated dataset are written without a listing each."""
+    scans = []
+    real = io._remove_stale
+    monkeypatch.setattr(io, "_remove_stale", lambda path: scans.append(path) or real(path))
+    with io.atomic_dir(tmp_path / "raw") as tmp:
+        for i in range(50):
+            io.write_text(tmp / "Twist-Training" / f"{i}.csv", "x")
+    io.write_text(tmp_path / "raw.json", "{}")
+    assert scans == [tmp_path / "raw", tmp_path / "raw.json"]
+
+
 def test_output_dirs_checks_now_and_lends_force_to_the_block(user_dir: Path) -> None:
     with pytest.raises(OutputExistsError), io.output_dirs(user_dir):
         pytest.fail("the block must not run")

@@ -37,6 +37,9 @@ MARKER_CONTENT = {"tool": "preempt", "version": 1}
 #: help of the commands' --force
 FORCE_HELP = f"replace an existing output folder even without {MARKER} (never a file)"
 
+#: this process's unfinished atomic_dir temporaries: no dead writer's files can be in them
+_OPEN_TEMPS: set[Path] = set()
+
 #: folders the running command may replace without the marker (its --force outputs)
 _FORCED: contextvars.ContextVar[frozenset[Path]] = contextvars.ContextVar(
     "preempt_forced_outputs", default=frozenset()
@@ -230,7 +233,8 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     path = Path(path)
     check_output_file(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _remove_stale(path)
+    if _OPEN_TEMPS.isdisjoint(_key(path).parents):  # a dataset's files: no rescan per file
+        _remove_stale(path)
     tmp = _new_temp(path, directory=False)
     try:
         yield tmp
@@ -249,6 +253,7 @@ def atomic_dir(path: str | Path, *, force: bool = False) -> Iterator[Path]:
     path.parent.mkdir(parents=True, exist_ok=True)
     _remove_stale(path)
     tmp = _new_temp(path, directory=True)
+    _OPEN_TEMPS.add(_key(tmp))
     try:
         yield tmp
         _mark(tmp)
@@ -263,6 +268,7 @@ def atomic_dir(path: str | Path, *, force: bool = False) -> Iterator[Path]:
         else:
             os.replace(tmp, path)  # fails, never overwrites, if a non-empty folder appeared
     finally:
+        _OPEN_TEMPS.discard(_key(tmp))
         shutil.rmtree(tmp, ignore_errors=True)
 
 
