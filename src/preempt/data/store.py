@@ -29,11 +29,11 @@ import numpy as np
 import pandas as pd
 
 from preempt import io
+from preempt.columns import FT_COLUMNS
 
 ATTEMPTS_FILE = "attempts.parquet"
 SAMPLES_FILE = "samples.parquet"
 META_FILE = "store.json"
-FT_COLUMNS = ("F_x", "F_y", "F_z", "T_x", "T_y", "T_z")
 DETECTOR_COLUMNS = ("p_success", "p_failure")
 #: the contract's columns (more follow them: see `preempt.data.preprocess`)
 CONTRACT_COLUMNS = (

@@ -28,6 +28,8 @@ from pathlib import Path
 
 import numpy as np
 
+from preempt.columns import FT_COLUMNS
+
 N_FIELDS = 9
 REACTIVE_DETECTOR = "-50"
 PENDING_DETECTOR = "(-50.0, -50.0)"
@@ -237,9 +239,7 @@ def diagnose(data: bytes, name: str) -> list[Problem]:
                 f"timestamp {fields[0]!r} is not ISO 8601 with a UTC offset "
                 "(e.g. 2022-09-13 18:38:50.301504-07:00)",
             )
-        for column, field in zip(
-            ("F_x", "F_y", "F_z", "T_x", "T_y", "T_z"), fields[1:7], strict=True
-        ):
+        for column, field in zip(FT_COLUMNS, fields[1:7], strict=True):
             try:
                 value = _number(field)
             except ValueError:
