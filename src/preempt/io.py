@@ -98,12 +98,12 @@ def check_output_dir(path: str | Path, *, force: bool = False) -> None:
     if path.is_symlink() or (path.exists() and not path.is_dir()):
         raise OutputExistsError(
             f"{path}: exists and is {_kind(path)}; preempt never replaces it with a folder: "
-            "choose another --out"
+            "choose another output folder"
         )
     if path.is_dir() and not (force or is_marked(path) or not any(path.iterdir())):
         raise OutputExistsError(
             f"{path}: a folder preempt did not write (no {MARKER}; a `dvc checkout` copy has "
-            "none either) would be replaced: choose another --out or pass --force"
+            "none either) would be replaced: choose another output folder or pass --force"
         )
     _check_creatable(path.parent, path)
 
