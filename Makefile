@@ -11,7 +11,7 @@ export MUJOCO_GL ?= egl
 # Stages call `preempt`, `dvc` and friends from the project's environment.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro test lint format bench clean-venv
+.PHONY: install repro test check lint format bench clean-venv
 
 install: $(STAMP)
 
@@ -41,8 +41,13 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
+# everything: what CI runs
 test: lint
 	$(BIN)/pytest
+
+# the fast lane while working: lint + every test not marked slow
+check: lint
+	$(BIN)/pytest -m "not slow" -q
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 import requests
-import yaml
+from builders import params_file
 
 from preempt import cli
 from preempt.data import fetch as fetch_mod
@@ -287,19 +287,15 @@ def test_manifest_errors_name_the_line(
 def test_fetch_command_uses_the_mirror_variable(
     synthetic: SyntheticDataset, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    params = {
-        "data": {
-            "source": {
-                "repo_url": "https://example.invalid/o/Preemptive-BT_WRS-Bearing-Data",
-                "commit": synthetic.commit,
-                "archive_url": "{repo_url}/archive/{commit}.tar.gz",
-                "manifest": str(synthetic.manifest),
-                "timeout_s": 1,
-            }
-        }
+    source = {
+        "repo_url": "https://example.invalid/o/Preemptive-BT_WRS-Bearing-Data",
+        "commit": synthetic.commit,
+        "archive_url": "{repo_url}/archive/{commit}.tar.gz",
+        "manifest": str(synthetic.manifest),
+        "timeout_s": 1,
     }
-    (tmp_path / "params.yaml").write_text(yaml.safe_dump(params))
-    args = ["fetch", "--out", str(tmp_path / "raw"), "--params", str(tmp_path / "params.yaml")]
+    params = params_file(tmp_path, {"data": {"source": source}})
+    args = ["fetch", "--out", str(tmp_path / "raw"), "--params", str(params)]
     monkeypatch.setenv("PREEMPT_DATA_MIRROR", str(synthetic.mirror))
     assert cli.main(args) == 0
     assert installed(tmp_path / "raw") == synthetic.manifest.read_text()
