@@ -176,7 +176,7 @@ def test_bounds_order_oracle_below_ours_below_reactive() -> None:
 def test_the_oracle_is_always_right_but_not_time_optimal() -> None:
     # one short success and one very long one, cut early (FN): retrying beats waiting,
     # so a wrong detector can beat the 'always right' oracle (why it is a bound only for
-    # detectors that classify the outcome, stated in NOTES.md)
+    # detectors that classify the outcome: docs/decisions/0020-*)
     frame = episodes_frame([[(True, POS, 7.0, 10.0)], [(True, NEG, 7.0, 1000.0)]])
     b = versus(frame)["bounds"]
     assert b["ours_paper_rule_s"] == pytest.approx((10.0 + 7.0) / 1)

@@ -1,6 +1,6 @@
 """The contact cue: a bearing caught on the chamfer lets go, one on the plate presses on.
 
-Measured on the real training attempts (NOTES.md "Simulator"): from 0.5 s after first
+Measured on the real training attempts (docs/dataset.md): from 0.5 s after first
 contact, successes show F_z ~ -0.5 N (the bearing has slipped into the hole's mouth
 while the robot holds its stopped set point) and failures keep pressing at 15-21 N.
 These tests pin the contact mechanics that give the simulator the same contrast.

@@ -12,7 +12,8 @@ with the median of the `baseline_samples` samples just before it:
 The preemptive files check the rule without looking at outcomes: the robot's own detector
 started a fixed time after its contact event, and with the defaults (W = 25, 3 N, from
 sample 150) the first live detector output follows the detected contact by 457 samples
-(median) in 93 % of those files within ±5 samples (NOTES.md has the comparison of rules).
+(median) in 93 % of those files within ±5 samples (the alternatives compared:
+docs/decisions/0013-contact-rule.md).
 """
 
 from __future__ import annotations

@@ -5,7 +5,7 @@ On disk (`data/store/`): `attempts.parquet`, one row per attempt, and
 `attempt_id` then time order. In memory: a `Store`, whose arrays are sliced by
 `offsets`, so a window is an index range and never a copy.
 
-CONTRACT (other parts code against it; change NOTES.md first):
+CONTRACT (other parts code against it; docs/architecture.md states it: change both):
 - `attempts` is indexed by `attempt_id` (0..n-1, in experiment then start-time order) and
   has at least: `experiment` (str key of conf data.experiments), `file` (path relative to
   the dataset root), `start_time` (tz-aware UTC timestamp of the first sample),

@@ -11,7 +11,7 @@ have cost had the detector stopped each one at its first Neg:
   holds. They are drawn independently from the pool of attempts (with their decisions)
   until one ends the episode (a success that is not cut: TP or NCS).
 
-Assumptions (NOTES.md, Detector): attempts are independent and identically distributed
+Assumptions (docs/detector.md): attempts are independent and identically distributed
 given the policy, so an attempt after a cut success is a fresh draw from the pool; a cut
 attempt leaves the task as a failed one does (same reset, no extra cost: the makespan
 sums attempt times only, as stage experiment_stats does); the detector's decisions on an

@@ -3,7 +3,7 @@
 It is not a torch module and is not trained by SGD: `fit` transforms a (seeded,
 strided) subset of the training windows with 10,000 random convolution kernels and fits
 a ridge classifier; the transform of all half-million stride-1 windows would not fit in
-memory, so the model's `train_stride` thins them (documented in NOTES.md). The outputs
+memory, so the model's `train_stride` thins them (docs/models.md). The outputs
 follow the same convention as the torch models: column 0 = P(success), 1 = P(failure).
 
 Persistence without pickle: `save` writes the fitted arrays (MiniRocket's channel

@@ -75,7 +75,7 @@ class DriveConfig:
     F/T picture of a success-to-be and of a failure were the same until the bearing
     dropped. Stiff enough, a bearing on the chamfer's outer part stops there (as the
     real ones do: contact at ~6.6 s, F_z then relaxes) and slips into the hole's
-    mouth within ~1 s of the twist, while one on the plate keeps pressing (NOTES.md).
+    mouth within ~1 s of the twist, while one on the plate keeps pressing (docs/simulator.md).
     """
 
     kp_xy: float = 10000.0  # N/m: stiff enough that a bearing on the chamfer stops there
@@ -111,7 +111,7 @@ class SkillConfig:
     """The twist-insert skill on the simulator: the scripted attempt and the tree's params.
 
     Speeds and force are tuned so that simulated attempts take as long as the real ones
-    and press as hard (NOTES.md "Simulator"): first contact ~6.5 s after the start
+    and press as hard (docs/simulator.md): first contact ~6.5 s after the start
     (real training 6.5 s), one iteration ~10.3 s (real ~10.4 s: a failed attempt of
     N = 6 iterations lasts ~68 s, real MTF 68.4 s), F_z median ~-9.4 N while in contact
     (real -8.8 N). `tree_params()` gives the behaviour tree the same numbers.

@@ -6,7 +6,7 @@ the level and spread of each channel in windows that start at the detected conta
 (the first 7 s window the detector sees, and 7-20 s), the attempt-level AUC of each
 such feature for telling failures from successes, and the median F_z / |F_xy| / |T_xy|
 profile in 0.5 s bins after contact, for a store (real data) or a folder of attempt
-CSVs (simulated data). NOTES.md "Simulator" quotes its output.
+CSVs (simulated data). docs/dataset.md and docs/simulator.md quote its output.
 
     python -m preempt.sim.cue --store data/store --raw data/sim/raw
 """

@@ -1,6 +1,6 @@
 """The simulated F/T sensor: MuJoCo's noise-free wrench, re-signed, plus project noise.
 
-Frames and signs (checked against the real data, see NOTES.md "Simulator"): the sensor
+Frames and signs (checked against the real data, see docs/simulator.md): the sensor
 frame has x along world x, y along -world y and z pointing down the tool (the site is
 rotated 180 degrees about x). The reported wrench is the one the *environment exerts on
 the tool*, referred to the sensor origin, after a tare at the start of the attempt.

@@ -6,7 +6,7 @@ attempts concatenated (N, 6) with offsets; a training step receives a concatenat
 few whole attempts plus the start indices of the windows it trains on, and the model
 shares the convolutions between overlapping windows (see `preempt.models.fcn`).
 
-Conventions (documented in NOTES.md, "Predictor models"):
+Conventions (docs/models.md, "Training data and metrics"):
 - An attempt is trimmed at its first contact (`contact_index` of the Store): the
   detector only runs after contact. Attempts without contact (`contact_index` -1) or
   shorter than one window after trimming have no window and are dropped (logged).
