@@ -1,4 +1,4 @@
-# The sampling ablation (stage `ablation`; NOTES.md "Predictor models"): does the project's
+# The sampling ablation (stage `ablation`; docs/models.md): does the project's
 # stream sampling (one SGD step per 8,192-sample segment, loss summed / 256) train as well
 # as the paper's random mini-batches of 256 windows? Each arm (conf/ablation/arm/NAME.yaml)
 # x each seed is one job of one Hydra multirun of `python -m preempt.train -m`; each is

@@ -7,7 +7,7 @@ train_stride: 25
 val_stride: 25
 max_epochs: 20       # caps train.trainer.max_epochs: a CPU budget, not a tuned value
 # offline evaluation scores every 25th window (0.5 s) and holds it: ~1,000 windows/s here,
-# so every 20 ms step of the 436k reactive windows would take ~7 min (NOTES: model zoo)
+# so every 20 ms step of the 436k reactive windows would take ~7 min (docs/decisions/0017-*)
 decision_period: 25
 net:
   _target_: preempt.models.recurrent.GRUClassifier

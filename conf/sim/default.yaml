@@ -7,7 +7,7 @@ geometry:
   bearing_diameter: 0.036
   bearing_height: 0.012
   clearance: 0.00005        # radial gap, bearing to hole wall (a close fit)
-  chamfer: 0.0007           # 45 deg, calibrated: about half fail at 0.875 mm (NOTES.md)
+  chamfer: 0.0007           # 45 deg, calibrated: about half fail at 0.875 mm (docs/simulator.md)
   hole_depth: 0.008
   ring_outer_radius: 0.032
   plate_size: 0.12
@@ -15,7 +15,7 @@ geometry:
   friction: 0.3
   sensor_to_tip: 0.18       # lever F/T site -> bearing bottom (real data: T_y ~ 0.18 F_x)
 drive:
-  kp_xy: 10000.0            # stiff enough to stop on the chamfer (NOTES.md)
+  kp_xy: 10000.0            # stiff enough to stop on the chamfer (docs/simulator.md)
   kp_z: 5000.0
   kp_rz: 5.0
   damping_ratio: 1.0
@@ -28,12 +28,12 @@ drive:
   angle_tolerance: 0.01
 sensor:
   sample_period_s: 0.02
-  # measured on the real training data before contact (NOTES.md "Simulator")
+  # measured on the real training data before contact (docs/simulator.md)
   noise_sd: [0.26, 0.47, 0.62, 0.027, 0.024, 0.013]
   bias_sd: [0.27, 0.48, 0.65, 0.028, 0.028, 0.012]
   quantum: [0.1, 0.1, 0.1, 0.001, 0.001, 0.001]
 skill:                      # the twist insert (scripted attempt and the tree); tuned to the
-  approach_height: 0.02     # real timing and force (NOTES.md "Simulator")
+  approach_height: 0.02     # real timing and force (docs/simulator.md)
   approach_speed: 0.05
   descend_speed: 0.0022     # first contact ~6.5 s after the start (real 6.5 s)
   contact_force: 10.0       # F_z median ~-9.4 N in contact (real -8.8 N)

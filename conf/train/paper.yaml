@@ -2,7 +2,7 @@
 # An epoch = every stride-1 window (model.train_stride) of every training attempt, once.
 # sampling: stream = one step per `segment` samples of the permuted, concatenated attempts,
 #   gradient = sum over its windows / batch_size (linear scaling); windows = the paper's
-#   mini-batches of batch_size random windows drawn from the current group. See NOTES.md.
+#   mini-batches of batch_size random windows drawn from the current group. See docs/decisions/0009-stream-sampling.md.
 name: paper
 experiment: training   # never the verification experiments: they are held out
 val_fraction: 0.2      # attempt-level, seeded, stratified by outcome

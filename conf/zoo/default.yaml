@@ -12,10 +12,10 @@ budgets:
     train: {trainer: {max_epochs: 60}}   # ~4 s per epoch (with validation): 4 min
   gru:
     # stride 50, 4 epochs: 42 s measured in zoo_train (~10 s per epoch, not the 340 s
-    # per epoch at stride 10 of the predictor notes); more would fit, see NOTES
+    # per epoch at stride 10 measured before); more would fit, see docs/models.md
     model: {train_stride: 50, val_stride: 50, max_epochs: 4}
   transformer:
-    # stride 25, 10 epochs: 44 s measured (~4.4 s per epoch); more would fit, see NOTES
+    # stride 25, 10 epochs: 44 s measured (~4.4 s per epoch); more would fit, see docs/models.md
     model: {train_stride: 25, val_stride: 25, max_epochs: 10}
   minirocket:
     model: {train_stride: 50, val_stride: 25}   # fit on 6.5k windows: ~70 s

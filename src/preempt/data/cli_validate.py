@@ -4,6 +4,11 @@ format; print `file:line: problem` for every fault and exit 1 if there is any.
 Checks: column count, numbers (no NaN or infinity), ISO 8601 timestamps with offset in
 increasing order, label 0/1 and constant within a file, detector output (-50,
 "(-50.0, -50.0)" or "[P(success), P(failure)]"), empty or truncated files.
+
+Limits (a malformed input is a problem, never a crash or unbounded memory): anything
+but a regular file (a FIFO, a device, a link to one, a directory named .csv) is refused
+unread; so is a file over --max-file-mb; a line over --max-line-bytes is a problem of
+that line; at most --max-problems problems are listed per file, the rest counted.
 """
 
 from __future__ import annotations
@@ -13,17 +18,48 @@ import logging
 import sys
 from pathlib import Path
 
+from preempt.data.validate import (
+    CSV_FIELD_LIMIT,
+    MAX_FILE_MB,
+    MAX_LINE_BYTES,
+    MAX_PROBLEMS_PER_FILE,
+)
+
 log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("paths", nargs="+", type=Path, help="CSV files or folders")
+    parser.add_argument(
+        "--max-line-bytes",
+        type=int,
+        default=MAX_LINE_BYTES,
+        help=f"longest line accepted, at most {CSV_FIELD_LIMIT} (default {MAX_LINE_BYTES})",
+    )
+    parser.add_argument(
+        "--max-file-mb",
+        type=float,
+        default=MAX_FILE_MB,
+        help=f"largest file read, MiB (default {MAX_FILE_MB})",
+    )
+    parser.add_argument(
+        "--max-problems",
+        type=int,
+        default=MAX_PROBLEMS_PER_FILE,
+        help=f"problems listed per file (default {MAX_PROBLEMS_PER_FILE})",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
 def run(args: argparse.Namespace) -> int:
-    from preempt.data.validate import validate_paths
+    from preempt.data.validate import Limits, validate_paths
 
-    n_files, problems = validate_paths(args.paths)
+    try:
+        limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
+    except ValueError as err:
+        log.error("validate: %s", err)
+        return 2
+    n_files, problems = validate_paths(args.paths, limits, progress=not args.no_progress)
     if n_files == 0:
         log.error("no CSV files under %s", " ".join(map(str, args.paths)))
         return 1

@@ -28,7 +28,14 @@ import pandas as pd
 
 from preempt.data.contact import ContactRule, detect_contact
 from preempt.data.store import Store
-from preempt.data.validate import ParsedAttempt, Problem, ValidationError, parse_file
+from preempt.data.validate import (
+    DEFAULT_LIMITS,
+    Limits,
+    ParsedAttempt,
+    Problem,
+    ValidationError,
+    parse_file,
+)
 
 log = logging.getLogger(__name__)
 
@@ -41,6 +48,9 @@ class Settings:
     contact: ContactRule
     decision_threshold: float = 0.9
     workers: int = 1
+    #: what one file may cost to check (`preempt.data.validate`'s defaults; not params:
+    #: they decide only whether a file is refused, never what the store holds)
+    limits: Limits = DEFAULT_LIMITS
 
     @classmethod
     def from_params(cls, data: dict[str, Any]) -> Settings:
@@ -131,7 +141,7 @@ def _process(
 ) -> tuple[ParsedAttempt | None, list[Problem], dict[str, Any]]:
     """Parse one file and compute its per-attempt columns (runs in a worker)."""
     key, path, name, settings = job
-    parsed, problems = parse_file(path, name)
+    parsed, problems = parse_file(path, name, settings.limits)
     if parsed is None:
         return None, problems, {}
     t = (parsed.time_us - parsed.time_us[0]) / 1e6
