@@ -405,6 +405,13 @@ stages:
       - metrics/results/zoo.json
       - metrics/results/sim_calibration.json
       - metrics/results/sim_closed_loop.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
       - src/preempt/stages/report.py
       - src/preempt/report
       - src/preempt/results.py
