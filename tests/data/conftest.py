@@ -23,6 +23,7 @@ def source_for(commit: str, manifest: Path) -> Source:
         archive_url="{repo_url}/archive/{commit}.tar.gz",
         manifest=manifest,
         timeout_s=5,
+        skip=(),
     )
 
 

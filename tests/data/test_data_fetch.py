@@ -110,7 +110,8 @@ def test_http_error_is_reported(source: Source, http_mirror: str, tmp_path: Path
 
 
 def test_url_is_filled_from_repo_and_commit() -> None:
-    s = Source("https://github.com/o/r/", "abc", "{repo_url}/archive/{commit}.tar.gz", Path("m"))
+    template = "{repo_url}/archive/{commit}.tar.gz"
+    s = Source("https://github.com/o/r/", "abc", template, Path("m"), timeout_s=1, skip=())
     assert s.url == "https://github.com/o/r/archive/abc.tar.gz"
     assert s.archive_name == "r-abc.tar.gz"
 

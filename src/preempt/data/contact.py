@@ -38,11 +38,11 @@ class ContactRule:
 
     @classmethod
     def from_params(cls, data: dict[str, Any]) -> ContactRule:
-        c = data.get("contact", {})
+        c = data["contact"]
         return cls(
-            baseline_samples=int(c.get("baseline_samples", cls.baseline_samples)),
-            threshold_n=float(c.get("threshold_n", cls.threshold_n)),
-            min_index=int(c.get("min_index", cls.min_index)),
+            baseline_samples=int(c["baseline_samples"]),
+            threshold_n=float(c["threshold_n"]),
+            min_index=int(c["min_index"]),
         )
 
 

@@ -23,7 +23,7 @@ TIME_SOURCES = ("timestamps", "samples")
 
 
 def attempt_durations(
-    attempts: pd.DataFrame, time_source: str = "timestamps", sample_period_s: float = 0.02
+    attempts: pd.DataFrame, time_source: str, sample_period_s: float
 ) -> np.ndarray:
     """Duration of each attempt (s) under the chosen time source."""
     if time_source == "timestamps":
@@ -42,9 +42,7 @@ class Episodes:
     trailing: tuple[int, ...]
 
 
-def group_episodes(
-    attempts: pd.DataFrame, time_source: str = "timestamps", sample_period_s: float = 0.02
-) -> Episodes:
+def group_episodes(attempts: pd.DataFrame, time_source: str, sample_period_s: float) -> Episodes:
     """Split one experiment's attempts into episodes (vectorised over attempts).
 
     `attempts` are the experiment's rows of the store's attempts table (e.g.

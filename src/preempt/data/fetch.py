@@ -28,6 +28,9 @@ from dataclasses import dataclass
 from pathlib import Path, PurePosixPath
 from typing import IO, Any
 
+import requests
+from tqdm import tqdm
+
 from preempt import io
 
 log = logging.getLogger(__name__)
@@ -49,9 +52,9 @@ class Source:
     commit: str
     archive_url: str
     manifest: Path
-    timeout_s: float = 60.0
+    timeout_s: float
     #: archive members outside the manifest that are not data and are left out
-    skip: tuple[str, ...] = ()
+    skip: tuple[str, ...]
 
     @classmethod
     def from_params(cls, source: dict[str, Any]) -> Source:
@@ -60,8 +63,8 @@ class Source:
             commit=str(source["commit"]),
             archive_url=str(source["archive_url"]),
             manifest=Path(source["manifest"]),
-            timeout_s=float(source.get("timeout_s", 60)),
-            skip=tuple(source.get("skip", ())),
+            timeout_s=float(source["timeout_s"]),
+            skip=tuple(source["skip"]),
         )
 
     @property
@@ -105,9 +108,6 @@ def read_manifest(path: Path) -> dict[str, str]:
 
 def download(url: str, dest: Path, timeout_s: float) -> None:
     """Stream `url` into `dest` with a progress bar (requests, with a timeout)."""
-    import requests
-    from tqdm import tqdm
-
     hint = (
         f"this machine may be offline: set {MIRROR_ENV} to a folder holding the archive "
         "(e.g. ../shared/datasets), or retry when the network is back"
@@ -159,8 +159,6 @@ def extract_verified(
     Returns the number of files written. Raises FetchError naming every unexpected,
     missing or mismatching file, or the archive's fault if it is truncated or corrupt.
     """
-    from tqdm import tqdm
-
     top: str | None = None
     seen: set[str] = set()
     unexpected: list[str] = []

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from preempt.data.contact import ContactRule, detect_contact
 from preempt.data.store import Store
@@ -57,8 +58,8 @@ class Settings:
         return cls(
             experiments=dict(data["experiments"]),
             contact=ContactRule.from_params(data),
-            decision_threshold=float(data.get("detector", {}).get("decision_threshold", 0.9)),
-            workers=int(data.get("preprocess", {}).get("workers", 1)),
+            decision_threshold=float(data["detector"]["decision_threshold"]),
+            workers=int(data["preprocess"]["workers"]),
         )
 
 
@@ -168,8 +169,6 @@ def build_store(raw: str | Path | Sequence[str | Path], settings: Settings) -> S
 
     An attempt's `file` is its path relative to its root, e.g. `Twist-Training/x.csv`.
     """
-    from tqdm import tqdm
-
     files = list_attempt_files(raw, settings.experiments)
     jobs = [(key, path, path.relative_to(root).as_posix(), settings) for key, path, root in files]
     bar = {"desc": "preprocess", "unit": "file", "total": len(jobs)}

@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
 from preempt import io
 from preempt.columns import FT_COLUMNS
@@ -134,9 +136,6 @@ class Store:
 
     def save(self, directory: str | Path) -> None:
         """Write the store atomically (the whole directory is replaced, or nothing)."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
         attempt_id = np.repeat(np.arange(self.n_attempts, dtype=np.int32), np.diff(self.offsets))
         columns: dict[str, Any] = {"attempt_id": attempt_id, "t": self.t}
         columns.update({name: self.ft[:, k] for k, name in enumerate(FT_COLUMNS)})
@@ -155,8 +154,6 @@ class Store:
     @classmethod
     def load(cls, directory: str | Path) -> Store:
         """Read a store written by `save` (stage `preprocess`)."""
-        import pyarrow.parquet as pq
-
         directory = Path(directory)
         try:
             meta = json.loads((directory / META_FILE).read_text())

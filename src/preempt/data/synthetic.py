@@ -38,6 +38,10 @@ DEFAULT_LABELS = {
 #: samples from contact to the first live detector output (the real data show 457)
 DETECTOR_LAG = 457
 TZ = timezone(timedelta(hours=-7))
+#: the recorder's step (50 Hz, as the real data: conf/data `sample_period_s`) and its
+#: jitter, in microseconds; the generator imitates a recording, it reads no params
+_PERIOD_US = 20_000
+_JITTER_US = 5_000
 
 
 @dataclass
@@ -81,7 +85,8 @@ def _attempt_file(
     contact = int(rng.integers(300, 420))
     n = contact + int(rng.integers(470, 520) if label else rng.integers(700, 900))
     ft = _trace(rng, n, contact, bool(label))
-    offsets_us = np.cumsum(rng.integers(15_000, 25_000, size=n)) - 20_000
+    steps = rng.integers(_PERIOD_US - _JITTER_US, _PERIOD_US + _JITTER_US, size=n)
+    offsets_us = np.cumsum(steps) - _PERIOD_US
     stamps = [start + timedelta(microseconds=int(u)) for u in offsets_us]
     for k in rng.choice(n, size=3, replace=False):  # some rows without fractional seconds
         stamps[k] = stamps[k].replace(microsecond=0)

@@ -39,6 +39,10 @@ from pathlib import Path
 from typing import BinaryIO
 
 import numpy as np
+import pyarrow as pa
+import pyarrow.compute as pc
+import pyarrow.csv as pcsv
+from tqdm import tqdm
 
 from preempt.columns import FT_COLUMNS
 
@@ -173,10 +177,6 @@ def _fast_parse(
     data: bytes, name: str, max_line_bytes: int = MAX_LINE_BYTES
 ) -> tuple[ParsedAttempt | None, str | None]:
     """pyarrow path: the parsed attempt, or None and the first fault found."""
-    import pyarrow as pa
-    import pyarrow.compute as pc
-    import pyarrow.csv as pcsv
-
     if not data:
         return None, "empty file"
     if not data.endswith((b"\n", b"\r")):
@@ -562,8 +562,6 @@ def validate_paths(
     paths: list[Path], limits: Limits = DEFAULT_LIMITS, progress: bool = True
 ) -> tuple[int, list[Problem]]:
     """Check every CSV under `paths`: (number of files checked, problems)."""
-    from tqdm import tqdm
-
     files = csv_files(paths)
     problems: list[Problem] = []
     bar = tqdm(files, desc="validate", unit="file", disable=not progress or len(files) < 50)
