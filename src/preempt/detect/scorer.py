@@ -8,29 +8,51 @@ feed it raw samples exactly as the robot reads them. Two questions are asked of 
 fallback and the naive baseline).
 
 `load_scorer` reads the train stage's `model.pt` (weights + model config) with
-`torch.load(weights_only=True)` and builds the network only from `preempt.models`; a
-MiniRocket export (`model.npz`: arrays and a JSON header, no pickle) gives a
-`RocketScorer`. A model whose config sets `decision_period: k > 1` (conf/model: the
-rivals that are too slow to score every 20 ms step offline) is wrapped in a
-`PeriodicScorer`: its network runs on every k-th window only and each output is held
-for k steps, which is what a robot classifying every k-th sample would see; the first
-crossing then always lies on an evaluated step.
+`torch.load(weights_only=True)` and builds the network through
+`preempt.models.registry` (an exact class map and argument schema; a config read from a
+file is never instantiated, so a model file cannot run code); a MiniRocket export
+(`model.npz`: arrays and a JSON header, no pickle) gives a `RocketScorer`. Every
+problem with a model file is one `ModelFileError` line naming the file and the key.
+
+A model whose config sets `decision_period: k > 1` (conf/model: the rivals that are too
+slow to score every 20 ms step offline) is wrapped in a `PeriodicScorer`: its network
+runs on every k-th window only and each output is held for k steps, which is what a
+robot classifying every k-th sample would see; the first crossing then always lies on an
+evaluated step.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
 
-#: the only modules a checkpoint's `_target_` may name (no arbitrary callables from a file)
-ALLOWED_TARGET_PREFIX = "preempt.models."
+from preempt.errors import UserError
+
+#: the longest decision period a model config may ask for (samples; 1 = every window)
+MAX_DECISION_PERIOD = 100_000
 
 
-class ModelFileError(ValueError):
-    """A model file is missing, not a `preempt train` export, or names a foreign class."""
+class ModelFileError(UserError, ValueError):
+    """A model file is missing, not a `preempt train` export, or names a foreign class,
+    argument or value; one line (`preempt` prints it and exits 2)."""
+
+
+def _config_period(config: dict[str, Any], where: str) -> int:
+    """`config["decision_period"]` (absent or null: 1), an int in [1, MAX_DECISION_PERIOD]."""
+    value = config.get("decision_period")
+    if value is None:
+        return 1
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ModelFileError(f"{where}.decision_period = {value!r:.60}: must be an int")
+    if not 1 <= value <= MAX_DECISION_PERIOD:
+        raise ModelFileError(
+            f"{where}.decision_period = {value}: must be in [1, {MAX_DECISION_PERIOD}]"
+        )
+    return value
 
 
 class Scorer(Protocol):
@@ -65,6 +87,8 @@ class TorchScorer:
         self.std = np.asarray(self.std, dtype=np.float32).reshape(-1)
         if self.mean.shape != (self.in_channels,) or self.std.shape != (self.in_channels,):
             raise ValueError(f"mean and std must have {self.in_channels} entries")
+        if not (np.isfinite(self.mean).all() and np.isfinite(self.std).all()):
+            raise ValueError("mean and std must be finite")
         if (self.std <= 0).any():
             raise ValueError("std must be positive")
 
@@ -97,7 +121,9 @@ class TorchScorer:
             return torch.softmax(self.model(x), dim=-1).double().numpy()
 
 
-def untrained_scorer(net: dict[str, Any], seed: int = 0, logit_scale: float = 1.0) -> TorchScorer:
+def untrained_scorer(
+    net: Mapping[str, Any], seed: int = 0, logit_scale: float = 1.0
+) -> TorchScorer:
     """A seeded random network from a `model.net` config (timing, tests).
 
     `logit_scale` multiplies the output layer so that an untrained network is confident
@@ -115,20 +141,23 @@ def untrained_scorer(net: dict[str, Any], seed: int = 0, logit_scale: float = 1.
     return TorchScorer(model, np.zeros(c, np.float32), np.ones(c, np.float32))
 
 
-def build_net(net: dict[str, Any], seed: int = 0) -> Any:
-    """Instantiate a `model.net` config whose `_target_` lies in `preempt.models`."""
-    import torch
-    from hydra.utils import instantiate
+def build_net(net: Mapping[str, Any], seed: int = 0, where: str = "model.net") -> Any:
+    """The torch network of a `model.net` config, seeded, in eval mode.
 
-    target = net.get("_target_") if isinstance(net, dict) else None
-    if not isinstance(target, str) or not target.startswith(ALLOWED_TARGET_PREFIX):
-        raise ModelFileError(
-            f"model.net._target_ = {target!r}: only classes in {ALLOWED_TARGET_PREFIX}* are built"
-        )
+    Built by `preempt.models.registry.build_net` (exact class names, checked plain
+    arguments, never Hydra's `instantiate`); raises its `ModelConfigError` naming `where`.
+    """
+    import torch
+
+    from preempt.models.arguments import ModelConfigError
+    from preempt.models.registry import build_net as build_registered
+
     torch.manual_seed(seed)
-    model = instantiate(net, _convert_="all")
+    model = build_registered(net, where)
     if not isinstance(model, torch.nn.Module):
-        raise ModelFileError(f"{target} is not a torch model; the detectors need one")
+        raise ModelConfigError(
+            f"{where}._target_ = {net['_target_']}: not a torch model; the detectors need one"
+        )
     return model.eval()
 
 
@@ -249,33 +278,50 @@ def _load_rocket(path: Path, decision_period: int | None) -> Any:
         model, header = MiniRocketWindows.load(path)
     except RocketFileError as err:
         raise ModelFileError(str(err)) from err
-    config = header.get("extra", {}).get("model", {})
-    period = decision_period if decision_period else config.get("decision_period", 1)
+    config = header["extra"].get("model", {})  # `load` checked that `extra` is a mapping
+    if not isinstance(config, dict):
+        raise ModelFileError(f"{path}: header.extra.model must be a mapping")
+    period = decision_period or _config_period(config, f"{path}: header.extra.model")
     return with_period(RocketScorer(model), period)
 
 
 def _load_torch(path: Path) -> TorchScorer:
     import torch
 
+    from preempt.models.arguments import ModelConfigError, one_line
+
     if not path.is_file():
         raise ModelFileError(f"{path}: no model file; run `dvc repro train` (writes models/)")
     try:
         ckpt = torch.load(path, map_location="cpu", weights_only=True)
-    except Exception as err:  # torch raises several types for unreadable files
-        raise ModelFileError(f"{path}: not a torch checkpoint ({err})") from err
+    except Exception as err:  # torch raises several types for unreadable or pickled files
+        raise ModelFileError(
+            f"{path}: not a weights-only torch checkpoint ({one_line(err)})"
+        ) from err
     if not isinstance(ckpt, dict) or "state_dict" not in ckpt or "model" not in ckpt:
         raise ModelFileError(
             f"{path}: expected {{'state_dict', 'model'}} as `preempt train` writes; re-export it"
         )
-    net = ckpt["model"].get("net") if isinstance(ckpt["model"], dict) else None
+    config = ckpt["model"]
+    net = config.get("net") if isinstance(config, dict) else None
     if not isinstance(net, dict):
         raise ModelFileError(f"{path}: 'model' lacks the 'net' config")
-    model = build_net(net)
-    state = dict(ckpt["state_dict"])
+    try:
+        model = build_net(net, where=f"{path}: model.net")
+    except ModelConfigError as err:
+        raise ModelFileError(str(err)) from err
+    state = ckpt["state_dict"]
+    if not isinstance(state, dict) or not all(
+        isinstance(k, str) and isinstance(v, torch.Tensor) for k, v in state.items()
+    ):
+        raise ModelFileError(f"{path}: state_dict must map names to tensors")
+    state = dict(state)
+    period = _config_period(config, f"{path}: model")
     try:
         mean, std = state.pop("mean"), state.pop("std")
         model.load_state_dict({k.removeprefix("model."): v for k, v in state.items()})
-    except (KeyError, RuntimeError) as err:
-        raise ModelFileError(f"{path}: weights do not fit {net['_target_']} ({err})") from err
-    period = int(ckpt["model"].get("decision_period") or 1)
-    return TorchScorer(model, mean.numpy().reshape(-1), std.numpy().reshape(-1), period)
+        return TorchScorer(model, mean.numpy().reshape(-1), std.numpy().reshape(-1), period)
+    except (KeyError, RuntimeError, ValueError, TypeError) as err:
+        raise ModelFileError(
+            f"{path}: weights do not fit {net['_target_']} ({one_line(err)})"
+        ) from err

@@ -11,16 +11,32 @@ combinations, dilations, features per dilation and biases; the scaler's scale; t
 ridge's coefficients and intercept) and a JSON header into one `.npz`; `load` reads it
 with `allow_pickle=False` and scores with aeon's own numba transform on those arrays
 plus a dot product, so a loaded model gives the fitted estimator's scores (a test pins
-it). A model file can hold nothing but numbers and text.
+it). A model file can hold nothing but numbers and text, and `load` trusts none of it:
+the header's keys and types (the estimator's arguments through
+`preempt.models.registry`'s schema), the arrays' names, dtypes, shapes and values
+against each other and the header (aeon's numba transform indexes with them unchecked),
+each failure one `RocketFileError` line naming the file and the key.
 """
 
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from preempt.errors import UserError
+from preempt.models.arguments import (
+    CHANNELS,
+    WINDOW,
+    ModelConfigError,
+    Param,
+    check_arguments,
+    one_line,
+    show,
+)
 
 #: bumped when the saved layout changes; `load` refuses other versions
 FORMAT = "preempt-minirocket-v1"
@@ -31,9 +47,29 @@ _PARAM_KEYS = (
     "n_features_per_dilation",
     "biases",
 )
+#: every array of a saved model with the dtype `save` writes (1-D each; `load` wants these)
+_ARRAYS = dict(zip(_PARAM_KEYS, (np.int32,) * 4 + (np.float32,), strict=True)) | {
+    "scale": np.float64,
+    "coef": np.float64,
+    "intercept": np.float64,
+}
+_HEADER_KEYS = ("format", "aeon", "estimator", "extra")
+#: the estimator's constructor arguments (its config, the header's `estimator`)
+ARGUMENTS = {
+    "in_channels": CHANNELS,
+    "window": WINDOW,
+    "n_kernels": Param(int, 84, 100_000),
+    "max_dilations_per_kernel": Param(int, 1, 1024),
+    "seed": Param(int, 0, 2**32 - 1),
+    "n_jobs": Param(int, -1, 1024),
+}
+#: MiniRocket's fixed kernels (aeon: the 84 choices of 3 of its 9 weights)
+_KERNELS = 84
+#: the most bytes a model file's arrays may take once read (10,000 kernels: ~0.3 MB)
+MAX_BYTES = 64 * 2**20
 
 
-class RocketFileError(ValueError):
+class RocketFileError(UserError, ValueError):
     """A MiniRocket model file is missing, malformed or of another format version."""
 
 
@@ -169,34 +205,145 @@ class MiniRocketWindows:
 
     @classmethod
     def load(cls, path: str | Path) -> tuple[MiniRocketWindows, dict[str, Any]]:
-        """(estimator, header) from a `save`d file; never unpickles."""
+        """(estimator, header) from a `save`d file; never unpickles, checks everything."""
         path = Path(path)
-        if not path.is_file():
-            raise RocketFileError(f"{path}: no MiniRocket model file")
+        arrays = _read_arrays(path)
+        header = _parse_header(arrays.pop("header"), path)
+        _require_keys(arrays, tuple(_ARRAYS), f"{path}: archive")
         try:
-            with np.load(path, allow_pickle=False) as data:
-                arrays = {k: data[k] for k in data.files}
-        except (OSError, ValueError) as err:
-            raise RocketFileError(f"{path}: not a MiniRocket .npz ({err})") from err
-        missing = {*_PARAM_KEYS, "scale", "coef", "intercept", "header"} - arrays.keys()
-        if missing:
-            raise RocketFileError(f"{path}: lacks {sorted(missing)}")
-        header = json.loads(str(arrays["header"]))
-        if header.get("format") != FORMAT:
-            raise RocketFileError(f"{path}: format {header.get('format')!r}, expected {FORMAT}")
-        model = cls(**header["estimator"])
-        dtypes = (np.int32, np.int32, np.int32, np.int32, np.float32)
-        model._params = tuple(
-            np.ascontiguousarray(arrays[k], dtype=t)
-            for k, t in zip(_PARAM_KEYS, dtypes, strict=True)
-        )
-        model._scale = arrays["scale"].astype(np.float64)
-        model._coef = arrays["coef"].astype(np.float64)
+            kwargs = check_arguments(
+                ARGUMENTS,
+                header["estimator"],
+                f"{path}: header.estimator",
+                f"{cls.__module__}.{cls.__qualname__}",
+                complete=True,
+            )
+        except ModelConfigError as err:
+            raise RocketFileError(str(err)) from err
+        model = cls(**kwargs)
+        model._check_arrays(arrays, path)
+        model._params = tuple(np.ascontiguousarray(arrays[k]) for k in _PARAM_KEYS)
+        model._scale, model._coef = arrays["scale"], arrays["coef"]
         model._intercept = float(arrays["intercept"][0])
-        n_features = int(model._params[3].sum()) * 84
-        if model._coef.shape != (n_features,) or model._scale.shape != (n_features,):
-            raise RocketFileError(f"{path}: {n_features} features but coef/scale do not match")
         return model, header
+
+    def _check_arrays(self, arrays: dict[str, np.ndarray], path: Path) -> None:
+        """Refuse arrays that do not fit each other or this estimator's header: aeon's
+        numba transform indexes channels, features and biases with them unchecked."""
+
+        def need(ok: Any, key: str, what: str) -> None:
+            if not ok:
+                raise RocketFileError(f"{path}: array {key} must hold {what}")
+
+        for key, dtype in _ARRAYS.items():
+            a = arrays[key]
+            got = f"{a.ndim}-D {a.dtype}"
+            need(a.dtype == dtype and a.ndim == 1, key, f"1-D {np.dtype(dtype)}, not {got}")
+        n_comb, chans, dil, per_dil = (arrays[k] for k in _PARAM_KEYS[:4])
+        need(
+            1 <= dil.size <= self.max_dilations_per_kernel
+            and dil.min() >= 1
+            and 8 * int(dil.max()) < self.window,
+            "dilations",
+            "1 to max_dilations_per_kernel entries in [1, (window - 1) / 8]",
+        )
+        n_features = _KERNELS * int(per_dil.sum(dtype=np.int64))
+        need(
+            per_dil.size == dil.size and per_dil.min() >= 1 and n_features <= self.n_kernels,
+            "n_features_per_dilation",
+            "one entry >= 1 per dilation, 84 x their sum <= n_kernels",
+        )
+        need(
+            n_comb.size == _KERNELS * dil.size
+            and n_comb.min() >= 1
+            and n_comb.max() <= min(self.in_channels, 9),
+            "n_channels_per_combination",
+            "84 entries per dilation in [1, min(in_channels, 9)]",
+        )
+        need(
+            chans.size == int(n_comb.sum(dtype=np.int64))
+            and chans.min() >= 0
+            and chans.max() < self.in_channels,
+            "channel_indices",
+            "sum(n_channels_per_combination) entries in [0, in_channels)",
+        )
+        for key in ("biases", "scale", "coef"):
+            need(
+                arrays[key].size == n_features and np.isfinite(arrays[key]).all(),
+                key,
+                "one finite entry per feature (84 x sum(n_features_per_dilation))",
+            )
+        need((arrays["scale"] > 0).all(), "scale", "positive entries")
+        intercept = arrays["intercept"]
+        need(intercept.size == 1 and np.isfinite(intercept).all(), "intercept", "one finite entry")
+
+
+def _read_arrays(path: Path) -> dict[str, np.ndarray]:
+    """Every array of an `.npz` (no pickle; at most MAX_BYTES once read); `header` required."""
+    if not path.is_file():
+        raise RocketFileError(f"{path}: no MiniRocket model file")
+    unreadable = (OSError, ValueError, EOFError, zipfile.BadZipFile)
+    try:
+        with zipfile.ZipFile(path) as archive:
+            size = sum(info.file_size for info in archive.infolist())
+    except unreadable as err:
+        raise RocketFileError(f"{path}: not a MiniRocket .npz ({one_line(err)})") from err
+    if size > MAX_BYTES:
+        raise RocketFileError(f"{path}: {size:,} bytes of arrays (at most {MAX_BYTES:,})")
+    try:
+        data = np.load(path, allow_pickle=False)
+    except unreadable as err:
+        raise RocketFileError(f"{path}: not a MiniRocket .npz ({one_line(err)})") from err
+    arrays: dict[str, np.ndarray] = {}
+    with data:
+        for key in data.files:
+            try:
+                arrays[key] = data[key]
+            except unreadable as err:  # an object array among them: it would need pickle
+                raise RocketFileError(
+                    f"{path}: array {show(key)} unreadable ({one_line(err)})"
+                ) from err
+    if "header" not in arrays:
+        raise RocketFileError(f"{path}: lacks the header (not a MiniRocket export)")
+    return arrays
+
+
+def _require_keys(found: dict[str, Any], keys: tuple[str, ...], where: str) -> None:
+    """Refuse `found` unless its keys are exactly `keys`."""
+    missing = [k for k in keys if k not in found]
+    unexpected = sorted(str(k) for k in found if k not in keys)
+    if missing:
+        raise RocketFileError(f"{where} lacks {missing}")
+    if unexpected:
+        raise RocketFileError(f"{where} holds unexpected {show(unexpected)}")
+
+
+def _no_constant(name: str) -> Any:
+    raise ValueError(f"{name} is not a number a model file may hold")
+
+
+def _parse_header(raw: np.ndarray, path: Path) -> dict[str, Any]:
+    """The JSON header: an object with `_HEADER_KEYS` only, this `FORMAT`, no NaN."""
+    if raw.dtype.kind != "U" or raw.shape != ():
+        raise RocketFileError(
+            f"{path}: header must be one JSON string, got {raw.dtype} {raw.shape}"
+        )
+    try:
+        header = json.loads(str(raw), parse_constant=_no_constant)
+    except (ValueError, RecursionError) as err:
+        raise RocketFileError(f"{path}: header is not valid JSON ({one_line(err)})") from err
+    if not isinstance(header, dict):
+        raise RocketFileError(f"{path}: header must be a JSON object, got {type(header).__name__}")
+    if header.get("format") != FORMAT:
+        raise RocketFileError(
+            f"{path}: header.format = {header.get('format')!r:.60}, expected {FORMAT}"
+        )
+    _require_keys(header, _HEADER_KEYS, f"{path}: header")
+    if not isinstance(header["aeon"], str):
+        raise RocketFileError(f"{path}: header.aeon must be a version string")
+    if not isinstance(header["extra"], dict):
+        raise RocketFileError(f"{path}: header.extra must be a JSON object")
+    return header
 
 
 def export_stage_outputs(

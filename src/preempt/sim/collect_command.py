@@ -167,13 +167,12 @@ def _collect(
     folders = dataset_folders(params)
     factory = None
     if args.model is not None:
-        from preempt.detect.scorer import ModelFileError, load_scorer
+        from preempt.detect.scorer import load_scorer
         from preempt.sim.closed_loop import DetectorFactory
 
-        try:  # refused here, once: a worker process failing to load it would be restarted
-            load_scorer(args.model)
-        except ModelFileError as err:
-            raise SystemExit(f"preempt collect: {err}") from err
+        # a bad model file is refused here, once (ModelFileError, a UserError): a pool
+        # worker failing to load it in its initializer would be restarted without end
+        load_scorer(args.model)
         factory = DetectorFactory.from_params(args.model, params)
     if args.merge is not None:
         results = load_shards(args.merge)

@@ -1,12 +1,13 @@
 """One training run from composed parameters: what the `train` stage and each Hydra job do.
 
-`fit(params, store, work_dir, ...)` instantiates `params.model.net` (its `_target_`,
-lightning-hydra-template style), trains it with Lightning on the windows of the
-`training` experiment, re-validates the best checkpoint and returns the metrics;
-`export` writes the deployable artefacts. Deterministic on CPU for a fixed seed: seeded
-everything, deterministic algorithms, no data-loader workers, and a per-epoch plan of
-steps that depends on (seed, epoch) only, which also makes resuming from `last.ckpt`
-continue the same run.
+`fit(params, store, work_dir, ...)` builds `params.model.net` and `params.model.optimizer`
+through `preempt.models.registry` (exact `_target_` maps, checked arguments, never Hydra's
+`instantiate`: the one path a model file's config takes too), trains the network with
+Lightning on the windows of the `training` experiment, re-validates the best checkpoint
+and returns the metrics; `export` writes the deployable artefacts. Deterministic on CPU
+for a fixed seed: seeded everything, deterministic algorithms, no data-loader workers,
+and a per-epoch plan of steps that depends on (seed, epoch) only, which also makes
+resuming from `last.ckpt` continue the same run.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from preempt.models.registry import build_net, build_optimizer
 from preempt.training.data import StoreLike, WindowDataModule, attempt_set, split, window_starts
 
 log = logging.getLogger(__name__)
@@ -55,10 +57,8 @@ def _trainer_kwargs(tcfg: dict[str, Any], mcfg: dict[str, Any]) -> dict[str, Any
 
 
 def build_model(params: dict[str, Any]) -> Any:
-    """Instantiate `params.model.net` (a `_target_` config)."""
-    from hydra.utils import instantiate
-
-    return instantiate(params["model"]["net"], _convert_="all")
+    """The network of `params.model.net`, built by `preempt.models.registry`."""
+    return build_net(params["model"]["net"], where="model.net")
 
 
 def fit(
@@ -83,7 +83,6 @@ def fit(
         return _fit_rocket(params, store, model), model
 
     torch.use_deterministic_algorithms(bool(tcfg.get("deterministic", True)))
-    from hydra.utils import instantiate
     from lightning.pytorch.callbacks import (
         EarlyStopping,
         LearningRateMonitor,
@@ -111,7 +110,7 @@ def fit(
     standardize = bool(mcfg.get("standardize", False))
     lit = WindowLitModule(
         model,
-        instantiate(mcfg["optimizer"]),
+        build_optimizer(mcfg["optimizer"], where="model.optimizer"),
         batch_size=int(tcfg["batch_size"]),
         channel_mean=dm.channel_mean if standardize else None,
         channel_std=dm.channel_std if standardize else None,
