@@ -108,7 +108,7 @@ class Train:
     experiment: str = MISSING
     val_fraction: float = MISSING
     sampling: str = MISSING
-    segment: int = MISSING
+    segment: int | None = MISSING  # null: whole attempts per step
     attempts_per_step: int = MISSING
     batch_size: int = MISSING
     train_stride: int | None = MISSING
