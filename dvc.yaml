@@ -4,11 +4,19 @@ stages:
   # PREEMPT_DATA_MIRROR (a local copy of the archive) is deliberately not a dependency:
   # mirror and upstream are byte-identical, which the committed manifest verifies per file.
   fetch:
-    cmd: preempt fetch --out data/raw
+    cmd: preempt fetch --params params.yaml --out data/raw
     deps:
       - data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/fetch.py
+      - src/preempt/data/__init__.py
       - src/preempt/data/fetch.py
-      - src/preempt/data/cli_fetch.py
     params:
       - data.source
     outs:
@@ -19,15 +27,25 @@ stages:
   # data/sim/raw) and its preemptive episodes (stage sim_closed_loop) ->
   # data/sim/store, which every stage below reads as ${dataset.store}.
   preprocess:
-    cmd: preempt preprocess --raw ${dataset.raw} ${dataset.preemptive_raw} --out ${dataset.store}
+    cmd: preempt preprocess --raw ${dataset.raw} ${dataset.preemptive_raw} --params params.yaml
+      --out ${dataset.store}
     deps:
       - ${dataset.raw}
       - ${dataset.preemptive_raw}
-      - src/preempt/data/cli_preprocess.py
-      - src/preempt/data/preprocess.py
-      - src/preempt/data/validate.py
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/preprocess.py
+      - src/preempt/data/__init__.py
       - src/preempt/data/contact.py
+      - src/preempt/data/preprocess.py
       - src/preempt/data/store.py
+      - src/preempt/data/validate.py
     params:
       - data.experiments
       - data.contact
@@ -66,21 +84,39 @@ stages:
   # model=gru` or `-S train=ci` for others). Lightning checkpoints persist in
   # checkpoints/train so an interrupted run resumes from last.ckpt.
   train:
-    cmd: preempt train --store ${dataset.store} --out models --work-dir checkpoints/train
-      --metrics metrics/train.json --live-dir metrics/train_live
-      --results metrics/results/train.json
+    cmd: preempt train --store ${dataset.store} --params params.yaml --out models
+      --work-dir checkpoints/train --metrics metrics/train.json --live-dir metrics/train_live
     deps:
       - ${dataset.store}
-      - src/preempt/train.py
-      - src/preempt/training
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/log.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/train.py
+      - src/preempt/training/__init__.py
+      - src/preempt/training/data.py
+      - src/preempt/training/fit.py
+      - src/preempt/training/module.py
+      - src/preempt/training/run.py
       - src/preempt/models
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
       # the downstream evaluation (the paper's rule and Eq. 1 on validation and reactive)
-      - src/preempt/detect/offline.py
+      - src/preempt/training/downstream.py
+      - src/preempt/detect/__init__.py
       - src/preempt/detect/confusion.py
+      - src/preempt/detect/offline.py
       - src/preempt/detect/rule.py
       - src/preempt/detect/scorer.py
+      - src/preempt/makespan/__init__.py
       - src/preempt/makespan/formulas.py
-      - src/preempt/data/episodes.py
+      - src/preempt/makespan/params.py
     params:
       - model
       - train
@@ -98,8 +134,6 @@ stages:
       - models
       - checkpoints/train:
           persist: true
-      - metrics/results/train.json:
-          cache: false
     metrics:
       - metrics/train.json:
           cache: false
@@ -110,24 +144,49 @@ stages:
           cache: false
           x: step
 
-  # The training ablation (conf/ablation): one Hydra multirun of `python -m preempt.train -m`
-  # over arms (model x sampling) x seeds, the jobs in runs/ablation, the table (mean ± SD,
-  # downstream makespan included) in metrics/ablation; paired comparisons as results rows.
+  # The training ablation (conf/ablation): one Hydra sweep of
+  # `python -m preempt.stages.train -m` over arms (model x sampling) x seeds, the jobs in
+  # runs/ablation, the table (mean ± SD,
+  # downstream makespan included) and the paired comparisons in metrics/ablation.
   # The jobs compose conf/ (hence the conf deps); params ablation/detect are passed to them.
+  # Deps: the stage module's imports, and the sweep jobs' (the train stage's module).
   ablation:
-    cmd: preempt train-ablation --store ${dataset.store} --runs runs/ablation --out metrics/ablation
-      --results metrics/results/ablation.json
+    cmd: preempt ablation --store ${dataset.store} --params params.yaml --runs runs/ablation
+      --out metrics/ablation
     deps:
       - ${dataset.store}
-      - src/preempt/train.py
-      - src/preempt/training
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/log.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/ablation.py
+      - src/preempt/stages/train.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/ablation.py
+      - src/preempt/training/__init__.py
+      - src/preempt/training/aggregate.py
+      - src/preempt/training/data.py
+      - src/preempt/training/downstream.py
+      - src/preempt/training/fit.py
+      - src/preempt/training/module.py
+      - src/preempt/training/run.py
       - src/preempt/models
-      - src/preempt/detect/offline.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
       - src/preempt/detect/confusion.py
+      - src/preempt/detect/offline.py
       - src/preempt/detect/rule.py
       - src/preempt/detect/scorer.py
+      - src/preempt/makespan/__init__.py
       - src/preempt/makespan/formulas.py
-      - src/preempt/data/episodes.py
+      - src/preempt/makespan/params.py
       - conf/ablation
       - conf/model/paper_fcn.yaml
       - conf/model/khanna_fcn.yaml
@@ -146,8 +205,6 @@ stages:
       - data.sample_period_s
     outs:
       - runs/ablation
-      - metrics/results/ablation.json:
-          cache: false
       - metrics/ablation/summary.csv:
           cache: false
       - metrics/ablation/summary.md:
@@ -222,22 +279,54 @@ stages:
   zoo_train:
     foreach: [khanna_fcn, gru, transformer, minirocket]
     do:
-      cmd: preempt zoo-train ${item} --store ${dataset.store} --out models_zoo/${item}
-        --metrics metrics/zoo_train/${item}.json --no-progress
+      cmd: preempt zoo_train ${item} --store ${dataset.store} --params params.yaml
+        --out models_zoo/${item} --metrics metrics/zoo_train/${item}.json --no-progress
       deps:
         - ${dataset.store}
         - conf/model/${item}.yaml
-        - src/preempt/zoo/train.py
-        - src/preempt/zoo/params.py
-        - src/preempt/train.py
+        - src/preempt/__init__.py
+        - src/preempt/columns.py
+        - src/preempt/config.py
+        - src/preempt/errors.py
+        - src/preempt/io.py
+        - src/preempt/paths.py
+        - src/preempt/schema.py
+        - src/preempt/stages/__init__.py
+        - src/preempt/stages/zoo_train.py
+        - src/preempt/training/__init__.py
         - src/preempt/training/data.py
+        - src/preempt/training/downstream.py
         - src/preempt/training/fit.py
         - src/preempt/training/module.py
+        - src/preempt/training/run.py
+        - src/preempt/training/zoo_params.py
         - src/preempt/models
+        - src/preempt/data/__init__.py
+        - src/preempt/data/episodes.py
+        - src/preempt/data/store.py
+        - src/preempt/detect/__init__.py
+        - src/preempt/detect/confusion.py
+        - src/preempt/detect/offline.py
+        - src/preempt/detect/rule.py
+        - src/preempt/detect/scorer.py
+        - src/preempt/makespan/__init__.py
+        - src/preempt/makespan/formulas.py
+        - src/preempt/makespan/params.py
       params:
+        - zoo.models
+        - zoo.from_train_stage
         - zoo.budgets.${item}
         - train
         - data.window
+        - data.sample_period_s
+        # the downstream evaluation in the training metrics (preempt.training.downstream)
+        - detect.threshold
+        - detect.inclusive
+        - detect.window
+        - detect.start
+        - detect.start_offset_samples
+        - detect.experiment
+        - stats.time_source
         - seed
       outs:
         - models_zoo/${item}
@@ -263,6 +352,7 @@ stages:
       - src/preempt/detect
       - src/preempt/models
       - src/preempt/training/data.py
+      - src/preempt/training/zoo_params.py
       - src/preempt/makespan/formulas.py
       - src/preempt/paper.py
     params:
@@ -286,17 +376,32 @@ stages:
           cache: false
 
   sim_calibration:
-    cmd: preempt sim-calibrate --out metrics/sim
-      --results metrics/results/sim_calibration.json
+    cmd: preempt sim_calibration --params params.yaml --out metrics/sim
     deps:
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
+      - src/preempt/bt/behaviours.py
+      - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
       - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/sim/__init__.py
       - src/preempt/sim/attempt.py
       - src/preempt/sim/calibrate.py
-      - src/preempt/sim/command.py
       - src/preempt/sim/config.py
+      - src/preempt/sim/render.py
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/sim_calibration.py
     params:
       - sim
       - seed
@@ -306,21 +411,52 @@ stages:
     outs:
       - metrics/sim/calibration.csv:
           cache: false
-      - metrics/results/sim_calibration.json:
-          cache: false
 
   # Simulated attempts of the behaviour tree in the dataset's layout (sizes in
   # sim.collect; the manifest data/sim/raw/collect.json lists every attempt).
   collect:
-    cmd: preempt collect --out data/sim/raw --summary metrics/sim/collect.json --no-progress
+    cmd: preempt collect --params params.yaml --out data/sim/raw --summary metrics/sim/collect.json
+      --no-progress
     deps:
-      - src/preempt/bt
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
+      - src/preempt/bt/behaviours.py
+      - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
+      - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/contact.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/incremental.py
+      - src/preempt/detect/online.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/log.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/sim/__init__.py
       - src/preempt/sim/collect.py
-      - src/preempt/sim/collect_command.py
       - src/preempt/sim/config.py
+      - src/preempt/sim/detector.py
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/collect.py
     params:
       - sim.timestep
       - sim.lateral_sd
@@ -342,31 +478,71 @@ stages:
   # (with the detector-output column): `-S dataset=sim` reads them as the preemptive
   # verification experiment.
   sim_closed_loop:
-    cmd: preempt sim-closed-loop --raw data/sim/raw --model-dir data/sim/detector
-      --out metrics/sim/closed_loop.json --episodes metrics/sim/closed_loop_episodes.csv
-      --attempts metrics/sim/closed_loop_attempts.csv
-      --results metrics/results/sim_closed_loop.json --preemptive-raw data/sim/preemptive_raw
+    cmd: preempt sim_closed_loop --params params.yaml --raw data/sim/raw
+      --model-dir data/sim/detector --out metrics/sim/closed_loop.json
+      --episodes metrics/sim/closed_loop_episodes.csv
+      --attempts metrics/sim/closed_loop_attempts.csv --preemptive-raw data/sim/preemptive_raw
       --no-progress
     deps:
       - data/sim/raw
-      - src/preempt/bt
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
+      - src/preempt/bt/behaviours.py
+      - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
+      - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/contact.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/preprocess.py
+      - src/preempt/data/store.py
+      - src/preempt/data/validate.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/bounds.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/incremental.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/online.py
+      - src/preempt/detect/recorded.py
+      - src/preempt/detect/replay.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/detect/stage.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/paper.py
+      - src/preempt/paths.py
+      - src/preempt/results.py
+      - src/preempt/schema.py
+      - src/preempt/sim/__init__.py
       - src/preempt/sim/closed_loop.py
-      - src/preempt/sim/closed_loop_command.py
       - src/preempt/sim/collect.py
       - src/preempt/sim/config.py
+      - src/preempt/sim/detector.py
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
-      - src/preempt/data/preprocess.py
-      - src/preempt/training
-      - src/preempt/models
-      - src/preempt/detect/online.py
-      - src/preempt/detect/incremental.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/stage.py
-      - src/preempt/makespan/formulas.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/sim_closed_loop.py
+      - src/preempt/training/__init__.py
+      - src/preempt/training/data.py
+      - src/preempt/training/fit.py
+      - src/preempt/training/module.py
     params:
       - sim
       - model
@@ -383,28 +559,29 @@ stages:
           cache: false
       - metrics/sim/closed_loop_attempts.csv:
           cache: false
-      - metrics/results/sim_closed_loop.json:
-          cache: false
     metrics:
       - metrics/sim/closed_loop.json:
           cache: false
 
   report:
     cmd: preempt report --input experiment_stats=metrics/experiment_stats.json
-      metrics/results/makespan.json metrics/results/train.json metrics/results/ablation.json
-      metrics/results/detect.json metrics/results/zoo.json metrics/results/sim_calibration.json
-      metrics/results/sim_closed_loop.json --params params.yaml
+      --input ablation_summary=metrics/ablation/summary.json
+      --input ablation_comparison=metrics/ablation/comparison.json
+      --input sim_calibration=metrics/sim/calibration.json
+      --input sim_closed_loop=metrics/sim/closed_loop.json
+      metrics/results/makespan.json
+      metrics/results/detect.json metrics/results/zoo.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
       - metrics/experiment_stats.json
+      - metrics/ablation/summary.json
+      - metrics/ablation/comparison.json
       - metrics/results/makespan.json
-      - metrics/results/train.json
-      - metrics/results/ablation.json
       - metrics/results/detect.json
       - metrics/results/zoo.json
-      - metrics/results/sim_calibration.json
-      - metrics/results/sim_closed_loop.json
+      - metrics/sim/calibration.json
+      - metrics/sim/closed_loop.json
       - src/preempt/__init__.py
       - src/preempt/config.py
       - src/preempt/errors.py
@@ -416,6 +593,23 @@ stages:
       - src/preempt/report
       - src/preempt/results.py
       - src/preempt/paper.py
+      # row fcn_parameters: the paper's FCN built as the train stage builds a model
+      - conf/model/paper_fcn.yaml
+      - src/preempt/models
+      - src/preempt/training/__init__.py
+      - src/preempt/training/data.py
+      - src/preempt/training/fit.py
+      - src/preempt/training/module.py
+      # the ablation's arm table (preempt.training.aggregate.to_markdown)
+      - src/preempt/training/aggregate.py
+    params:
+      - data.window
+      - ablation.name
+      - ablation.max_attempts
+      - ablation.val_fraction
+      - ablation.stream.max_epochs
+      - ablation.windows.max_epochs
+      - sim.lateral_sd
     metrics:
       - paper_figures/results.json:
           cache: false
@@ -425,19 +619,75 @@ stages:
       - paper_figures/results.md:
           cache: false
 
-  # Paper figures: one stage per figure, each depending on exactly what it reads
-  # (preempt.figures; formats and palette in params `figures`). Outputs are committed.
+  # Paper figures: one stage per figure, named after it, each depending on exactly the
+  # files, params and code it reads (formats and palette in params `figures`); outputs
+  # are committed. Generated from preempt.figures.registry: edit the registry, then run
+  # `preempt figure_stages --dvc dvc.yaml --params params.yaml` (decision 0003).
+  # ---- figure stages: generated from preempt.figures.registry by `preempt figure_stages` ----
+
+  fig1_sequence:
+    cmd: preempt figure fig1_sequence --out paper_figures/fig1_sequence --params params.yaml
+    deps:
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
+      - src/preempt/bt/behaviours.py
+      - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
+      - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/sequence.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/sim/__init__.py
+      - src/preempt/sim/attempt.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/render.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - sim
+      - seed
+    outs:
+      - paper_figures/fig1_sequence.png:
+          cache: false
+      - paper_figures/fig1_sequence.pdf:
+          cache: false
 
   fig2a_mdp_reactive:
     cmd: preempt figure fig2a_mdp_reactive --out paper_figures/fig2a_mdp_reactive
-      --makespan metrics/makespan.json
+      --params params.yaml --input makespan=metrics/makespan.json
     deps:
       - metrics/makespan.json
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -450,14 +700,27 @@ stages:
 
   fig2b_mdp_preemptive:
     cmd: preempt figure fig2b_mdp_preemptive --out paper_figures/fig2b_mdp_preemptive
-      --makespan metrics/makespan.json
+      --params params.yaml --input makespan=metrics/makespan.json
     deps:
       - metrics/makespan.json
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -468,16 +731,87 @@ stages:
       - paper_figures/fig2b_mdp_preemptive.pdf:
           cache: false
 
+  fig2c_timeline:
+    cmd: preempt figure fig2c_timeline --out paper_figures/fig2c_timeline --params params.yaml
+      --input store=${dataset.store}
+    deps:
+      - ${dataset.store}
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/episodes.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/figures/timeline.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - stats.time_source
+      - stats.sd_ddof
+      - data.sample_period_s
+    outs:
+      - paper_figures/fig2c_timeline.png:
+          cache: false
+      - paper_figures/fig2c_timeline.pdf:
+          cache: false
+
+  fig2d_timing_confusion:
+    cmd: preempt figure fig2d_timing_confusion --out paper_figures/fig2d_timing_confusion
+      --params params.yaml --input detect=metrics/detect.json
+    deps:
+      - metrics/detect.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/figures/timing_confusion.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig2d_timing_confusion.png:
+          cache: false
+      - paper_figures/fig2d_timing_confusion.pdf:
+          cache: false
+
   fig3a_mjp_reactive:
     cmd: preempt figure fig3a_mjp_reactive --out paper_figures/fig3a_mjp_reactive
-      --makespan metrics/makespan.json
+      --params params.yaml --input makespan=metrics/makespan.json
     deps:
       - metrics/makespan.json
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -490,14 +824,27 @@ stages:
 
   fig3b_mjp_preemptive:
     cmd: preempt figure fig3b_mjp_preemptive --out paper_figures/fig3b_mjp_preemptive
-      --makespan metrics/makespan.json
+      --params params.yaml --input makespan=metrics/makespan.json
     deps:
       - metrics/makespan.json
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -508,92 +855,68 @@ stages:
       - paper_figures/fig3b_mjp_preemptive.pdf:
           cache: false
 
-  fig2c_timeline:
-    cmd: preempt figure fig2c_timeline --out paper_figures/fig2c_timeline
-      --store ${dataset.store}
+  fig4a_setup:
+    cmd: preempt figure fig4a_setup --out paper_figures/fig4a_setup --params params.yaml
     deps:
-      - ${dataset.store}
-      - src/preempt/figures/timeline.py
-      - src/preempt/figures/episodes.py
-      - src/preempt/data/episodes.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-      - stats.time_source
-      - stats.sd_ddof
-      - data.sample_period_s
-    outs:
-      - paper_figures/fig2c_timeline.png:
-          cache: false
-      - paper_figures/fig2c_timeline.pdf:
-          cache: false
-
-  # Runs once stage detect has written metrics/detect.json (needs a trained model for the
-  # reactive column; the authors' recorded-detector column needs none).
-  fig2d_timing_confusion:
-    cmd: preempt figure fig2d_timing_confusion --out paper_figures/fig2d_timing_confusion
-      --detect metrics/detect.json
-    deps:
-      - metrics/detect.json
-      - src/preempt/figures/timing_confusion.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig2d_timing_confusion.png:
-          cache: false
-      - paper_figures/fig2d_timing_confusion.pdf:
-          cache: false
-
-  fig5abc_detector_traces:
-    cmd: preempt figure fig5abc_detector_traces --out paper_figures/fig5abc_detector_traces
-      --store ${dataset.store}
-    deps:
-      - ${dataset.store}
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
+      - src/preempt/bt/behaviours.py
+      - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
+      - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/sequence.py
+      - src/preempt/figures/setup.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/sim/__init__.py
+      - src/preempt/sim/attempt.py
+      - src/preempt/sim/config.py
+      - src/preempt/sim/render.py
+      - src/preempt/sim/robot.py
+      - src/preempt/sim/scene.py
+      - src/preempt/sim/sensor.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
-      - data.detector.decision_threshold
+      - sim
+      - seed
     outs:
-      - paper_figures/fig5abc_detector_traces.png:
+      - paper_figures/fig4a_setup.png:
           cache: false
-      - paper_figures/fig5abc_detector_traces.pdf:
-          cache: false
-
-  fig5d_makespan_histogram:
-    cmd: preempt figure fig5d_makespan_histogram --out paper_figures/fig5d_makespan_histogram
-      --store ${dataset.store}
-    deps:
-      - ${dataset.store}
-      - src/preempt/figures/histogram.py
-      - src/preempt/figures/episodes.py
-      - src/preempt/data/episodes.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-      - stats.time_source
-      - stats.sd_ddof
-      - data.sample_period_s
-    outs:
-      - paper_figures/fig5d_makespan_histogram.png:
-          cache: false
-      - paper_figures/fig5d_makespan_histogram.pdf:
+      - paper_figures/fig4a_setup.pdf:
           cache: false
 
   fig4b_network:
-    cmd: preempt figure fig4b_network --out paper_figures/fig4b_network
+    cmd: preempt figure fig4b_network --out paper_figures/fig4b_network --params params.yaml
     deps:
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
       - src/preempt/figures/network.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/base.py
-      - src/preempt/models/__init__.py
-      - src/preempt/figures/command.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - model
@@ -606,14 +929,29 @@ stages:
 
   fig4c_behavior_tree:
     cmd: preempt figure fig4c_behavior_tree --out paper_figures/fig4c_behavior_tree
+      --params params.yaml
     deps:
-      - src/preempt/figures/behavior_tree.py
-      - src/preempt/bt/tree.py
+      - src/preempt/__init__.py
+      - src/preempt/bt/__init__.py
       - src/preempt/bt/behaviours.py
       - src/preempt/bt/expression.py
+      - src/preempt/bt/fake.py
       - src/preempt/bt/render.py
-      - src/preempt/figures/command.py
+      - src/preempt/bt/robot.py
+      - src/preempt/bt/runner.py
+      - src/preempt/bt/tree.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/behavior_tree.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -624,108 +962,44 @@ stages:
       - paper_figures/fig4c_behavior_tree.pdf:
           cache: false
 
-  fig6_sweep:
-    cmd: preempt figure fig6_sweep --out paper_figures/fig6_sweep
-      --sweep metrics/makespan_sweep.csv
-    deps:
-      - metrics/makespan_sweep.csv
-      - src/preempt/figures/sweep.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig6_sweep.png:
-          cache: false
-      - paper_figures/fig6_sweep.pdf:
-          cache: false
-
-  # Beyond the paper: the adoption decision as reactive attempts accumulate. Runs once
-  # stage detect has our detector's per-attempt decisions (needs a trained model).
-  fig_adoption_decision:
-    cmd: preempt figure fig_adoption_decision --out paper_figures/fig_adoption_decision
-      --decisions metrics/detect_decisions.csv
-    deps:
-      - metrics/detect_decisions.csv
-      - src/preempt/figures/adoption.py
-      - src/preempt/makespan/decision.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-      - seed
-    outs:
-      - paper_figures/fig_adoption_decision.png:
-          cache: false
-      - paper_figures/fig_adoption_decision.pdf:
-          cache: false
-
-  # Figures engineer (#6): simulator renders, our detector's Fig. 5A-C, training curves.
-  fig1_sequence:
-    cmd: preempt figure fig1_sequence --out paper_figures/fig1_sequence
-    deps:
-      - src/preempt/figures/sequence.py
-      - src/preempt/sim/render.py
-      - src/preempt/sim/attempt.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/sim/config.py
-      - src/preempt/bt/robot.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-      - sim
-      - seed
-    outs:
-      - paper_figures/fig1_sequence.png:
-          cache: false
-      - paper_figures/fig1_sequence.pdf:
-          cache: false
-
-  fig4a_setup:
-    cmd: preempt figure fig4a_setup --out paper_figures/fig4a_setup
-    deps:
-      - src/preempt/figures/setup.py
-      - src/preempt/figures/sequence.py
-      - src/preempt/sim/render.py
-      - src/preempt/sim/attempt.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/sim/config.py
-      - src/preempt/bt/robot.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-      - sim
-      - seed
-    outs:
-      - paper_figures/fig4a_setup.png:
-          cache: false
-      - paper_figures/fig4a_setup.pdf:
-          cache: false
-
   fig5a_unclassified:
     cmd: preempt figure fig5a_unclassified --out paper_figures/fig5a_unclassified
-      --input store=${dataset.store} --input model=models/model.pt
+      --params params.yaml --input store=${dataset.store} --input model=models
       --input decisions=metrics/detect_decisions.csv
     deps:
       - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/detect/scorer.py
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
       - src/preempt/detect/offline.py
       - src/preempt/detect/rule.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/models
-      - src/preempt/figures/command.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - detect
@@ -740,21 +1014,42 @@ stages:
 
   fig5b_true_negative:
     cmd: preempt figure fig5b_true_negative --out paper_figures/fig5b_true_negative
-      --input store=${dataset.store} --input model=models/model.pt
+      --params params.yaml --input store=${dataset.store} --input model=models
       --input decisions=metrics/detect_decisions.csv
     deps:
       - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/detect/scorer.py
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
       - src/preempt/detect/offline.py
       - src/preempt/detect/rule.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/models
-      - src/preempt/figures/command.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - detect
@@ -769,21 +1064,42 @@ stages:
 
   fig5c_false_positive:
     cmd: preempt figure fig5c_false_positive --out paper_figures/fig5c_false_positive
-      --input store=${dataset.store} --input model=models/model.pt
+      --params params.yaml --input store=${dataset.store} --input model=models
       --input decisions=metrics/detect_decisions.csv
     deps:
       - ${dataset.store}
       - models
       - metrics/detect_decisions.csv
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/detect/scorer.py
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
       - src/preempt/detect/offline.py
       - src/preempt/detect/rule.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/models
-      - src/preempt/figures/command.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - detect
@@ -796,15 +1112,112 @@ stages:
       - paper_figures/fig5c_false_positive.pdf:
           cache: false
 
+  fig5abc_detector_traces:
+    cmd: preempt figure fig5abc_detector_traces --out paper_figures/fig5abc_detector_traces
+      --params params.yaml --input store=${dataset.store}
+    deps:
+      - ${dataset.store}
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - data.detector.decision_threshold
+    outs:
+      - paper_figures/fig5abc_detector_traces.png:
+          cache: false
+      - paper_figures/fig5abc_detector_traces.pdf:
+          cache: false
+
+  fig5d_makespan_histogram:
+    cmd: preempt figure fig5d_makespan_histogram --out paper_figures/fig5d_makespan_histogram
+      --params params.yaml --input store=${dataset.store}
+    deps:
+      - ${dataset.store}
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/episodes.py
+      - src/preempt/figures/histogram.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - stats.time_source
+      - stats.sd_ddof
+      - data.sample_period_s
+    outs:
+      - paper_figures/fig5d_makespan_histogram.png:
+          cache: false
+      - paper_figures/fig5d_makespan_histogram.pdf:
+          cache: false
+
+  fig6_sweep:
+    cmd: preempt figure fig6_sweep --out paper_figures/fig6_sweep --params params.yaml
+      --input sweep=metrics/makespan_sweep.csv
+    deps:
+      - metrics/makespan_sweep.csv
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/figures/sweep.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig6_sweep.png:
+          cache: false
+      - paper_figures/fig6_sweep.pdf:
+          cache: false
+
   fig_training_curves:
     cmd: preempt figure fig_training_curves --out paper_figures/fig_training_curves
-      --input plots=metrics/train_live/plots/metrics --input train=metrics/train.json
+      --params params.yaml --input plots=metrics/train_live/plots/metrics
+      --input train=metrics/train.json
     deps:
       - metrics/train_live/plots/metrics
       - metrics/train.json
-      - src/preempt/figures/training_curves.py
-      - src/preempt/figures/command.py
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/figures/training_curves.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - train.monitor
@@ -814,16 +1227,76 @@ stages:
       - paper_figures/fig_training_curves.pdf:
           cache: false
 
-  # Predicted against measured makespans (Eq. 9, Eq. 1 with our and the authors' detector,
-  # the counterfactual replay, the oracle) with bootstrap intervals and the paper's 3 % band.
-  fig_model_vs_experiment:
-    cmd: preempt figure fig_model_vs_experiment --out paper_figures/fig_model_vs_experiment
+  fig_ablation:
+    cmd: preempt figure fig_ablation --out paper_figures/fig_ablation --params params.yaml
+      --input summary=metrics/ablation/summary.json
+    deps:
+      - metrics/ablation/summary.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/ablation.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_ablation.png:
+          cache: false
+      - paper_figures/fig_ablation.pdf:
+          cache: false
+
+  fig_threshold:
+    cmd: preempt figure fig_threshold --out paper_figures/fig_threshold --params params.yaml
+      --input curves=metrics/zoo_curves.json --input stats=metrics/experiment_stats.json
       --input detect=metrics/detect.json
     deps:
+      - metrics/zoo_curves.json
+      - metrics/experiment_stats.json
       - metrics/detect.json
-      - src/preempt/figures/model_vs_experiment.py
-      - src/preempt/figures/command.py
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/figures/threshold.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_threshold.png:
+          cache: false
+      - paper_figures/fig_threshold.pdf:
+          cache: false
+
+  fig_model_vs_experiment:
+    cmd: preempt figure fig_model_vs_experiment --out paper_figures/fig_model_vs_experiment
+      --params params.yaml --input detect=metrics/detect.json
+    deps:
+      - metrics/detect.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/model_vs_experiment.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
     outs:
@@ -832,15 +1305,57 @@ stages:
       - paper_figures/fig_model_vs_experiment.pdf:
           cache: false
 
+  fig_adoption_decision:
+    cmd: preempt figure fig_adoption_decision --out paper_figures/fig_adoption_decision
+      --params params.yaml --input decisions=metrics/detect_decisions.csv
+    deps:
+      - metrics/detect_decisions.csv
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/adoption.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/decision.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - seed
+    outs:
+      - paper_figures/fig_adoption_decision.png:
+          cache: false
+      - paper_figures/fig_adoption_decision.pdf:
+          cache: false
+
   fig_sim_calibration:
     cmd: preempt figure fig_sim_calibration --out paper_figures/fig_sim_calibration
-      --input calibration=metrics/sim/calibration.json --input table=metrics/sim/calibration.csv
+      --params params.yaml --input calibration=metrics/sim/calibration.json
+      --input table=metrics/sim/calibration.csv
     deps:
       - metrics/sim/calibration.json
       - metrics/sim/calibration.csv
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/sim_calibration.py
-      - src/preempt/figures/command.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paper.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - sim.lateral_sd
@@ -852,16 +1367,25 @@ stages:
 
   fig_sim_closed_loop:
     cmd: preempt figure fig_sim_closed_loop --out paper_figures/fig_sim_closed_loop
-      --input episodes=metrics/sim/closed_loop_episodes.csv
+      --params params.yaml --input episodes=metrics/sim/closed_loop_episodes.csv
       --input attempts=metrics/sim/closed_loop_attempts.csv
       --input metrics=metrics/sim/closed_loop.json
     deps:
       - metrics/sim/closed_loop_episodes.csv
       - metrics/sim/closed_loop_attempts.csv
       - metrics/sim/closed_loop.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/registry.py
       - src/preempt/figures/sim_closed_loop.py
-      - src/preempt/figures/command.py
       - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
     params:
       - figures
       - detect.threshold
@@ -871,41 +1395,4 @@ stages:
       - paper_figures/fig_sim_closed_loop.pdf:
           cache: false
 
-  # Beyond the paper: the training ablation (stage ablation), mean ± SD over seeds per arm.
-  fig_ablation:
-    cmd: preempt figure fig_ablation --out paper_figures/fig_ablation
-      --input summary=metrics/ablation/summary.json
-    deps:
-      - metrics/ablation/summary.json
-      - src/preempt/figures/ablation.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_ablation.png:
-          cache: false
-      - paper_figures/fig_ablation.pdf:
-          cache: false
-
-  # Beyond the paper: predicted makespan against the decision threshold (stage zoo's
-  # curves), between the reactive and oracle bounds of stage detect, with the authors'
-  # measured detector, ours at 0.90, ours optimised and the best of the zoo.
-  fig_threshold:
-    cmd: preempt figure fig_threshold --out paper_figures/fig_threshold
-      --input curves=metrics/zoo_curves.json --input stats=metrics/experiment_stats.json
-      --input detect=metrics/detect.json
-    deps:
-      - metrics/zoo_curves.json
-      - metrics/experiment_stats.json
-      - metrics/detect.json
-      - src/preempt/figures/threshold.py
-      - src/preempt/figures/command.py
-      - src/preempt/figures/style.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_threshold.png:
-          cache: false
-      - paper_figures/fig_threshold.pdf:
-          cache: false
+  # ---- end of the generated figure stages ----

@@ -1,7 +1,8 @@
 """Where the project keeps things.
 
-Stages take their paths from the command line (so `dvc.yaml` is the one place that names
-them); these are the defaults those commands fall back to, relative to the project root.
+Stages take every path from the command line (so `dvc.yaml` is the one place that names
+them); what is left here is the project's own layout, relative to the project root, and
+the defaults of the commands not yet moved to `preempt.stages`.
 """
 
 from __future__ import annotations
@@ -12,7 +13,5 @@ from pathlib import Path
 PROJECT_ROOT = Path(__file__).resolve().parents[2]
 CONF_DIR = PROJECT_ROOT / "conf"
 PARAMS_FILE = Path("params.yaml")
-RAW_DIR = Path("data/raw")
 STORE_DIR = Path("data/store")
 RESULTS_FRAGMENT_DIR = Path("metrics/results")
-PAPER_FIGURES = Path("paper_figures")

@@ -9,6 +9,9 @@ Limits (a malformed input is a problem, never a crash or unbounded memory): anyt
 but a regular file (a FIFO, a device, a link to one, a directory named .csv) is refused
 unread; so is a file over --max-file-mb; a line over --max-line-bytes is a problem of
 that line; at most --max-problems problems are listed per file, the rest counted.
+
+Example:
+  preempt validate data/raw/Twist-Training my_attempts/new.csv
 """
 
 from __future__ import annotations
@@ -23,6 +26,8 @@ from preempt.data.validate import (
     MAX_FILE_MB,
     MAX_LINE_BYTES,
     MAX_PROBLEMS_PER_FILE,
+    Limits,
+    validate_paths,
 )
 
 log = logging.getLogger(__name__)
@@ -52,8 +57,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from preempt.data.validate import Limits, validate_paths
-
     try:
         limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
     except ValueError as err:
