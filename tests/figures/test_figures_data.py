@@ -1,4 +1,4 @@
-"""Figures from data: histogram, timeline, sweep, behaviour tree; style; CLI; dvc stages."""
+"""Figures from data: histogram, timeline, sweep, behaviour tree; style; CLI."""
 
 from __future__ import annotations
 
@@ -12,7 +12,6 @@ import pytest
 import yaml
 
 from preempt.figures import behavior_tree, histogram, sweep, timeline
-from preempt.figures.command import DRAWN
 from preempt.figures.episodes import Conventions, policy_episodes
 from preempt.figures.style import FigureInputError, Style
 from preempt.paths import PROJECT_ROOT
@@ -129,8 +128,8 @@ def test_cli_writes_every_format(tmp_path: Path, readable_png: Callable[[Path], 
                 "fig6_sweep",
                 "--out",
                 str(tmp_path / "f"),
-                "--sweep",
-                str(csv),
+                "--input",
+                f"sweep={csv}",
                 "--params",
                 str(PROJECT_ROOT / "params.yaml"),
             ]
@@ -139,45 +138,6 @@ def test_cli_writes_every_format(tmp_path: Path, readable_png: Callable[[Path], 
     )
     readable_png(tmp_path / "f.png")
     assert (tmp_path / "f.pdf").read_bytes().startswith(b"%PDF")
-
-
-def test_dvc_figure_stages_depend_on_what_they_read() -> None:
-    stages = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
-    figs = {k: v for k, v in stages.items() if k.startswith("fig")}
-    assert len(figs) >= 8
-    for name, st in figs.items():
-        deps = set(st["deps"])
-        assert {"src/preempt/figures/style.py", "src/preempt/figures/command.py"} <= deps
-        words = st["cmd"].split()
-        assert words[:3] == ["preempt", "figure", name]
-        for flag in ("--store", "--makespan", "--sweep", "--detect", "--decisions"):
-            if flag in words:
-                assert words[words.index(flag) + 1] in deps, (name, flag)
-        outs = [next(iter(o)) for o in st["outs"]]
-        assert f"paper_figures/{name}.png" in outs
-        if name in DRAWN:  # `--input KEY=PATH` figures: each PATH is a dependency
-            for i, word in enumerate(words[:-1]):
-                if word == "--input":
-                    path = words[i + 1].partition("=")[2]  # it, or a folder holding it
-                    assert any(path == d or path.startswith(f"{d}/") for d in deps), (name, path)
-            module_path = "src/" + DRAWN[name].replace(".", "/") + ".py"
-            assert module_path in deps, (name, module_path)
-            continue
-        module = {
-            "fig2a": "chains",
-            "fig2b": "chains",
-            "fig3a": "chains",
-            "fig3b": "chains",
-            "fig2c": "timeline",
-            "fig2d": "timing_confusion",
-            "fig4b": "network",
-            "fig4c": "behavior_tree",
-            "fig5a": "detector_traces",
-            "fig5d": "histogram",
-            "fig6_": "sweep",
-            "fig_a": "adoption",
-        }[name[:5]]
-        assert f"src/preempt/figures/{module}.py" in deps
 
 
 def test_network_layers_from_a_forward_pass(

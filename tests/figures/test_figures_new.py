@@ -46,7 +46,7 @@ def test_sequence_layout_labels_a_to_f(
 ) -> None:
     rng = np.random.default_rng(0)
     frames = {state: rng.random((48, 64, 3)) for _, state, _ in sequence.PANELS}
-    texts = sequence.captions(sequence.sim_config({}))
+    texts = sequence.captions(sequence.sim_config(_params()))
     assert [p[0] for p in sequence.PANELS] == list("ABCDEF")
     assert "0.8 mm" in texts[2] and "3 mm" in texts[5] and "6 twists" in texts[5]
     png = _same_twice(lambda out: sequence.layout(frames, texts, out, style), tmp_path)
@@ -57,7 +57,7 @@ def test_sequence_renders_from_the_simulator(
     tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
 ) -> None:
     try:
-        frames = sequence.render_frames({}, width=96, height=72)
+        frames = sequence.render_frames(_params(), width=96, height=72)
     except RenderUnavailableError as err:
         _skip_without_gl(err)
     assert set(frames) == {state for _, state, _ in sequence.PANELS}
@@ -66,7 +66,7 @@ def test_sequence_renders_from_the_simulator(
     # byte-for-byte check of the render is the stage's: a second `dvc repro` is a no-op)
     assert not np.array_equal(frames["seated"], frames["approach"])
     assert not np.array_equal(frames["contact"], frames["approach"])
-    texts = sequence.captions(sequence.sim_config({}))
+    texts = sequence.captions(sequence.sim_config(_params()))
     readable_png(sequence.layout(frames, texts, tmp_path / "f", style)["png"])
 
 
@@ -101,7 +101,7 @@ def test_setup_render_labels_the_parts(
     tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
 ) -> None:
     try:
-        image, pixels = setup.render_setup({})
+        image, pixels = setup.render_setup(_params())
     except RenderUnavailableError as err:
         _skip_without_gl(err)
     h, w = image.shape[:2]
@@ -112,7 +112,7 @@ def test_setup_render_labels_the_parts(
     assert pixels["ft_z"][1] > pixels["ft"][1] + 20
     # the sensor sits above the bearing, the bearing above the plate
     assert pixels["ft"][1] < pixels["bearing"][1] < pixels["plate"][1]
-    cfg = sequence.sim_config({})
+    cfg = sequence.sim_config(_params())
 
     def make(out: Path) -> dict[str, Path]:
         from preempt.figures.style import save_figure
@@ -245,7 +245,9 @@ def test_training_curves_per_epoch_and_png(
         training_curves.per_epoch(base, epochs=5)
 
 
-def test_training_curves_cli(tmp_path: Path, readable_png: Callable[[Path], None]) -> None:
+def test_training_curves_cli(
+    tmp_path: Path, readable_png: Callable[[Path], None], caplog: pytest.LogCaptureFixture
+) -> None:
     import json
 
     from preempt.cli import main
@@ -258,5 +260,5 @@ def test_training_curves_cli(tmp_path: Path, readable_png: Callable[[Path], None
     args += ["--params", str(PROJECT_ROOT / "params.yaml"), "--input", f"plots={base}"]
     assert main([*args, "--input", f"train={summary}"]) == 0
     readable_png(tmp_path / "fig.png")
-    with pytest.raises(FigureInputError, match="train=PATH"):
-        main(args)
+    assert main(args) == 2
+    assert caplog.messages[-1].endswith("needs --input train=metrics/train.json")

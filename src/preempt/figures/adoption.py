@@ -12,12 +12,16 @@ detector's on the held-out reactive experiment, from the detect stage's
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from preempt import config
 from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.makespan.decision import online_decisions
 
 REQUIRED = ("attempt_id", "success", "code", "duration_s", "decision_time_s", "source", "set")
 POS, NEG, NONE = 1, -1, 0  # the detect stage's decision codes (preempt.detect.rule)
@@ -63,8 +67,6 @@ def make(
     decisions: pd.DataFrame, out_stem: str | Path, style: Style, seed: int = 0
 ) -> dict[str, Path]:
     """Write the two-panel figure (P(preemption faster); expected saving)."""
-    from preempt.makespan.decision import online_decisions
-
     outcomes, durations, negative = outcome_sequence(decisions)
     online = online_decisions(outcomes, durations, negative, seed=seed, level=LEVEL)
     n = np.arange(1, len(outcomes) + 1)
@@ -108,3 +110,12 @@ def make(
         fontsize=style.font_size,
     )
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig_adoption_decision --input decisions=metrics/detect_decisions.csv`."""
+    del name
+    seed = int(config.section(dict(params), "seed"))
+    return make(pd.read_csv(inputs["decisions"]), out, style, seed=seed)

@@ -33,10 +33,11 @@ from typing import Any, Literal
 
 import numpy as np
 import sympy as sp
+from matplotlib.lines import Line2D
 from matplotlib.patches import Ellipse, FancyArrow, PathPatch
 from matplotlib.path import Path as MplPath
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import FigureInputError, Style, read_json, save_figure
 from preempt.io import write_text
 from preempt.makespan import chains as mc
 from preempt.makespan.spec import ChainSpec, EdgeKind
@@ -295,8 +296,6 @@ def draw_chain(dot_text: str, edges: list[DotEdge], style: Style, title: str) ->
 
 
 def _legend(ax: Any, edges: list[DotEdge], style: Style) -> None:
-    from matplotlib.lines import Line2D
-
     kinds = [k for k in EdgeKind if any(e.kind == k for e in edges)]
     handles = [
         Line2D(
@@ -373,4 +372,12 @@ def make(
     return written
 
 
-__all__ = ["FIGURES", "chain_dot", "chain_values", "drawn_edges", "make"]
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig2a_mdp_reactive --input makespan=metrics/makespan.json` (2B, 3A, 3B)."""
+    del params  # the chains are the model's; the numbers come from the makespan stage
+    return make(name, out, style, read_json(inputs["makespan"], "the makespan metrics"))
+
+
+__all__ = ["FIGURES", "chain_dot", "chain_values", "draw", "drawn_edges", "make"]

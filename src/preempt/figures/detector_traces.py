@@ -13,12 +13,15 @@ paper's caption says it did.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from preempt import config
+from preempt.data.store import Store
 from preempt.figures.style import FigureInputError, Style, save_figure
 
 #: (column title, the attempts it may show)
@@ -139,3 +142,13 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     )
     fig.tight_layout()
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig5abc_detector_traces --input store=data/store`."""
+    del name
+    path = ("data", "detector", "decision_threshold")
+    threshold = float(config.section(dict(params), *path))
+    return make(Store.load(inputs["store"]), out, style, threshold)

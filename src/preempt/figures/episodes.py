@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from preempt.data.episodes import Episodes, attempt_durations, group_episodes
+from preempt.data.store import Store
 from preempt.figures.style import FigureInputError
 
 POLICIES = ("reactive", "preemptive")
@@ -35,18 +36,17 @@ class Conventions:
             return cls(
                 time_source=str(params["stats"]["time_source"]),
                 sample_period_s=float(params["data"]["sample_period_s"]),
-                sd_ddof=int(params["stats"].get("sd_ddof", 0)),
+                sd_ddof=int(params["stats"]["sd_ddof"]),
             )
         except (KeyError, TypeError) as err:
             raise FigureInputError(
-                f"params.yaml lacks {err} (needs stats.time_source, data.sample_period_s)"
+                f"params.yaml lacks {err} "
+                "(needs stats.time_source, stats.sd_ddof, data.sample_period_s)"
             ) from err
 
 
 def load_attempts(store_dir: str | Path) -> pd.DataFrame:
     """The store's attempts table (the figures need no F/T samples)."""
-    from preempt.data.store import Store
-
     return Store.load(store_dir).attempts
 
 

@@ -7,12 +7,20 @@ so the figure can be checked against `metrics/experiment_stats.json`.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from preempt.figures.episodes import POLICIES, Conventions, mean_sd, policy_episodes
+from preempt.figures.episodes import (
+    POLICIES,
+    Conventions,
+    load_attempts,
+    mean_sd,
+    policy_episodes,
+)
 from preempt.figures.style import Style, save_figure
 
 
@@ -47,3 +55,11 @@ def make(
     )
     ax.legend(frameon=False, loc="upper right")
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig5d_makespan_histogram --input store=data/store`."""
+    del name
+    return make(load_attempts(inputs["store"]), out, style, Conventions.from_params(params))

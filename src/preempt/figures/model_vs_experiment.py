@@ -21,13 +21,15 @@ purple, oracle green (`Style.policy`); the marker says the form.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
+
+from preempt.figures.style import FigureInputError, Style, read_json, save_figure
 
 #: the paper's claim: Eq. 1 predicts the measured makespans within 3 %
 CLAIM_PCT = 3.0
@@ -161,20 +163,8 @@ def groups(detect: Mapping[str, Any]) -> list[Group]:
     return [g for g in out if g.entries]
 
 
-def read_detect(path: Path) -> dict[str, Any]:
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise FigureInputError(
-            f"{path}: not readable JSON ({err}); rerun `dvc repro detect`"
-        ) from err
-
-
 def make(detect: Mapping[str, Any], out: Path, style: Style) -> dict[str, Path]:
     """Draw the dot-and-interval chart of every prediction against its measurement."""
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
     gs = groups(detect)
     rows = sum(len(g.entries) for g in gs) + len(gs)
     fig, ax = style.figure(figsize=(8.6, 0.34 * rows + 1.6))
@@ -268,4 +258,4 @@ def draw(
     del name, params
     if "detect" not in inputs:
         raise FigureInputError("fig_model_vs_experiment needs --input detect=metrics/detect.json")
-    return make(read_detect(inputs["detect"]), Path(out), style)
+    return make(read_json(inputs["detect"], "the detect metrics"), Path(out), style)

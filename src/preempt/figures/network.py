@@ -15,7 +15,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import torch
+from matplotlib.patches import FancyBboxPatch
+from torch.overrides import TorchFunctionMode
+
+from preempt import config
 from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.models.fcn import DilatedFCN
 
 FCN_TARGET = "preempt.models.fcn.DilatedFCN"
 
@@ -32,9 +38,7 @@ class Layer:
 
 def build_model(model_params: Mapping[str, Any]) -> Any:
     """A `DilatedFCN` from params `model` (refuses other architectures by name)."""
-    from preempt.models.fcn import DilatedFCN
-
-    net = dict(model_params.get("net", {}))
+    net = dict(model_params["net"])
     target = net.pop("_target_", None)
     if target != FCN_TARGET:
         raise FigureInputError(
@@ -46,9 +50,6 @@ def build_model(model_params: Mapping[str, Any]) -> Any:
 
 def trace_layers(model: Any, window: int | None = None) -> list[Layer]:
     """The layers of one forward pass of a zero window (1, C, window), in call order."""
-    import torch
-    from torch.overrides import TorchFunctionMode
-
     modules = {
         id(m.weight): m for m in model.modules() if isinstance(m, torch.nn.Conv1d | torch.nn.Linear)
     }
@@ -104,8 +105,6 @@ def trace_layers(model: Any, window: int | None = None) -> list[Layer]:
 
 def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[str, Path]:
     """Write the architecture figure of the configured FCN."""
-    from matplotlib.patches import FancyBboxPatch
-
     model = build_model(model_params)
     layers = trace_layers(model)
     total = sum(p.numel() for p in model.parameters())
@@ -173,3 +172,11 @@ def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) ->
         fontsize=fs,
     )
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig4b_network` (no inputs: the FCN of params `model`)."""
+    del name, inputs
+    return make(config.section(dict(params), "model"), out, style)

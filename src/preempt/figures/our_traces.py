@@ -21,8 +21,9 @@ Normalisation (the paper does not say how): each channel divided by its largest
 absolute value in the attempt, as in `detector_traces` (the authors' recorded detector),
 so the two versions of the figure read alike.
 
-Inputs (`--input KEY=PATH`): `store` (data/store), `model` (models/model.pt),
-`decisions` (metrics/detect_decisions.csv). Params: `detect` (the rule), `data.window`,
+Inputs (`--input KEY=PATH`): `store` (data/store), `model` (the train stage's `models`
+folder: `model.pt`, or `model.npz` for MiniRocket), `decisions`
+(metrics/detect_decisions.csv). Params: `detect` (the rule), `data.window`,
 `data.sample_period_s`, `stats.time_source`.
 """
 
@@ -37,6 +38,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt import config
+from preempt.data.store import Store
+from preempt.detect.confusion import cells
+from preempt.detect.offline import start_indices
+from preempt.detect.rule import CODE_NAMES, DecisionRule, first_crossings
+from preempt.detect.scorer import ModelFileError, load_scorer
 from preempt.figures.detector_traces import CHANNEL_COLOURS
 from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
@@ -66,8 +73,6 @@ def _bool(values: pd.Series) -> np.ndarray:
 
 def pick(decisions: pd.DataFrame, name: str, experiment: str = "reactive") -> pd.Series:
     """The decisions row of the median-duration attempt of figure `name`'s cell."""
-    from preempt.detect.confusion import cells
-
     missing = [c for c in REQUIRED if c not in decisions.columns]
     if missing:
         raise FigureInputError(f"decisions table lacks columns {missing}; rerun `dvc repro detect`")
@@ -125,9 +130,6 @@ def trace(
     sample_period_s: float = 0.02,
 ) -> Trace:
     """Recompute our detector's trace of the attempt in `row`; check its decision."""
-    from preempt.detect.offline import start_indices
-    from preempt.detect.rule import CODE_NAMES, first_crossings
-
     aid = int(row["attempt_id"])
     a = store.attempt(aid)
     n = a.ft.shape[0]
@@ -246,19 +248,18 @@ def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig5{a,b,c}_...`: inputs `store`, `model`, `decisions`."""
-    from preempt import config
-    from preempt.data.store import Store
-    from preempt.detect.rule import DecisionRule
-    from preempt.detect.scorer import load_scorer
-
     require_inputs(name, inputs, "store", "model", "decisions")
     window = int(config.section(params, "data", "window"))
     rule = DecisionRule.from_params(dict(config.section(params, "detect")), window=window)
     row = pick(pd.read_csv(inputs["decisions"]), name)
+    try:
+        scorer = load_scorer(inputs["model"])
+    except ModelFileError as err:  # a bad model file is the user's to fix: one line
+        raise FigureInputError(f"{name}: {err}") from err
     tr = trace(
         Store.load(inputs["store"]),
         row,
-        load_scorer(inputs["model"]),
+        scorer,
         rule,
         time_source=str(config.section(params, "stats", "time_source")),
         sample_period_s=float(config.section(params, "data", "sample_period_s")),

@@ -17,15 +17,18 @@ an offscreen OpenGL context `RenderUnavailableError` says how to get one.
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import matplotlib.image
 import numpy as np
 
+from preempt import config
 from preempt.figures.style import Style, save_figure
+from preempt.sim.config import SimConfig
+from preempt.sim.render import render_states
 
 __all__ = ["CAPTURED_OFFSET_M", "FAILED_OFFSET_M", "PANELS", "captions", "draw", "layout"]
 
@@ -49,11 +52,8 @@ PANELS = (
 
 
 def sim_config(params: Mapping[str, Any]) -> Any:
-    """`SimConfig` from params `sim` (the defaults where params has none)."""
-    from preempt.sim.config import SimConfig
-
-    sim = params.get("sim")
-    return SimConfig.from_mapping(sim) if isinstance(sim, Mapping) else SimConfig()
+    """`SimConfig` from params `sim`."""
+    return SimConfig.from_mapping(config.section(dict(params), "sim"))
 
 
 def captions(cfg: Any) -> list[str]:
@@ -69,13 +69,8 @@ def captions(cfg: Any) -> list[str]:
 
 def render_frames(params: Mapping[str, Any], width: int, height: int) -> dict[str, np.ndarray]:
     """The six states as RGB arrays (height, width, 3), from the simulator's renderer."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
-    import matplotlib.image
-
-    from preempt.sim.render import render_states
-
     cfg = sim_config(params)
-    seed = int(params.get("seed", 0))
+    seed = int(config.section(dict(params), "seed"))
     with tempfile.TemporaryDirectory(prefix="preempt_fig1_") as tmp:
         paths = render_states(
             Path(tmp),

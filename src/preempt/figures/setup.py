@@ -19,10 +19,20 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import numpy as np
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; before MuJoCo is imported
 
+import mujoco
+import numpy as np
+from matplotlib import patheffects
+
+from preempt import config
+from preempt.bt.robot import Pose
 from preempt.figures.detector_traces import CHANNEL_COLOURS
+from preempt.figures.sequence import sim_config
 from preempt.figures.style import Style, save_figure
+from preempt.sim.attempt import wait
+from preempt.sim.render import RenderUnavailableError
+from preempt.sim.robot import SimRobot
 
 __all__ = ["AXIS_COLOURS", "draw", "project", "render_setup"]
 
@@ -66,17 +76,9 @@ def project(points: np.ndarray, cameras: Any, width: int, height: int) -> np.nda
 
 def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The render (H, W, 3) and the pixel positions of the labelled parts and F/T axes."""
-    os.environ.setdefault("MUJOCO_GL", "egl")  # before MuJoCo is first imported
-    import mujoco
-
-    from preempt.bt.robot import Pose
-    from preempt.figures.sequence import sim_config
-    from preempt.sim.attempt import wait
-    from preempt.sim.render import RenderUnavailableError
-    from preempt.sim.robot import SimRobot
-
     cfg = sim_config(params)
-    robot = SimRobot(cfg, seed=int(params.get("seed", 0)), hole_offset=(0.0, 0.0))
+    seed = int(config.section(dict(params), "seed"))
+    robot = SimRobot(cfg, seed=seed, hole_offset=(0.0, 0.0))
     sk = cfg.skill
     robot.move_to(Pose(0.0, 0.0, sk.approach_height), speed=sk.approach_speed)
     wait(robot, cfg.sensor.sample_period_s, 10.0)
@@ -121,8 +123,6 @@ def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.nd
 
 def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, style: Style) -> Any:
     """The labelled figure (matplotlib Figure) for a render and its part positions."""
-    from matplotlib import patheffects
-
     # a white rim keeps arrows and letters visible on the dark housing and the light floor
     rim = patheffects.withStroke(linewidth=3.5, foreground="white")
     g = cfg.geometry
@@ -190,8 +190,6 @@ def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig4a_setup`: render the cell and label its parts."""
-    from preempt.figures.sequence import sim_config
-
     del name, inputs  # one figure, no file inputs
     image, pixels = render_setup(params)
     return save_figure(annotate(image, pixels, sim_config(params), style), out, style)

@@ -18,7 +18,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt import config
 from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
+from preempt.paper import PRINTED
 
 
 def make(
@@ -106,11 +108,9 @@ def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig_sim_calibration --input calibration=... --input table=...`."""
-    from preempt.paper import PRINTED
-
     require_inputs(name, inputs, "calibration", "table")
     summary = json.loads(Path(inputs["calibration"]).read_text())
     table = pd.read_csv(inputs["table"])
-    lateral_mm = float(params.get("sim", {}).get("lateral_sd", 0.000875)) * 1e3
+    lateral_mm = float(config.section(dict(params), "sim", "lateral_sd")) * 1e3
     paper_failure = float(PRINTED["training_failure_rate"][0])
     return make(summary, table, out, style, paper_failure, lateral_mm)

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt import config
 from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
 POLICIES = ("reactive", "preemptive")
@@ -122,5 +123,5 @@ def draw(
     table = pd.read_csv(inputs["episodes"])
     metrics = json.loads(Path(inputs["metrics"]).read_text())
     attempts = pd.read_csv(inputs["attempts"]) if "attempts" in inputs else None
-    threshold = float(params.get("detect", {}).get("threshold", 0.9))
+    threshold = float(config.section(dict(params), "detect", "threshold"))
     return make(table, metrics, out, style, attempts, threshold)

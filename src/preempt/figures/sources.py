@@ -13,7 +13,10 @@ import os
 import tempfile
 from pathlib import Path
 
+from preempt.data.contact import ContactRule
+from preempt.data.preprocess import Settings, build_store
 from preempt.data.store import Store
+from preempt.data.synthetic import FOLDERS, make_dataset
 from preempt.paths import PROJECT_ROOT
 
 log = logging.getLogger(__name__)
@@ -41,10 +44,6 @@ def load_store(seed: int = 0) -> tuple[Store, str]:
     real = project_file("data/store")
     if real is not None:
         return Store.load(real), str(real)
-    from preempt.data.contact import ContactRule
-    from preempt.data.preprocess import Settings, build_store
-    from preempt.data.synthetic import FOLDERS, make_dataset
-
     with tempfile.TemporaryDirectory(prefix="preempt-notebook-") as tmp:
         ds = make_dataset(Path(tmp), labels=SYNTHETIC_LABELS, seed=seed)
         store = build_store(ds.tree, Settings(experiments=dict(FOLDERS), contact=ContactRule()))

@@ -10,9 +10,12 @@ colour; `Style.from_params` reads it, `Style()` is the same defaults for tests.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import re
+import shutil
+import subprocess
 import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
@@ -29,6 +32,7 @@ if not os.environ.get("MPLBACKEND") and "matplotlib.pyplot" not in sys.modules:
 import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
+from preempt.errors import UserError
 from preempt.io import atomic_path
 
 log = logging.getLogger(__name__)
@@ -86,7 +90,7 @@ EDGE_PATTERN = {
 }
 
 
-class FigureInputError(ValueError):
+class FigureInputError(UserError, ValueError):
     """A figure's input is missing or not what the figure expects (names file and fix)."""
 
 
@@ -95,6 +99,14 @@ def require_inputs(name: str, inputs: Mapping[str, Path], *keys: str) -> None:
     missing = [k for k in keys if k not in inputs]
     if missing:
         raise FigureInputError(f"{name}: needs --input {' '.join(f'{k}=PATH' for k in missing)}")
+
+
+def read_json(path: Path, what: str) -> Any:
+    """The parsed JSON input `path` (`what` it is, for the message if it cannot be read)."""
+    try:
+        return json.loads(Path(path).read_text())
+    except (OSError, ValueError) as err:
+        raise FigureInputError(f"{path}: cannot read {what} ({err}); run its stage") from err
 
 
 @dataclass(frozen=True)
@@ -128,16 +140,16 @@ class Style:
         """The style from composed params (`params.yaml`'s `figures` section)."""
         f = params.get("figures")
         if not isinstance(f, Mapping):
-            raise FigureInputError("params: no 'figures' section (run `preempt compose-params`)")
+            raise FigureInputError("params: no 'figures' section (run `preempt compose_params`)")
         return cls(
-            dpi=int(f.get("dpi", 200)),
-            formats=tuple(f.get("formats", ("png", "pdf"))),
-            font_size=float(f.get("font_size", 10)),
-            palette={**DEFAULT_PALETTE, **dict(f.get("palette", {}))},
-            edges={**DEFAULT_EDGES, **dict(f.get("edges", {}))},
-            outcomes={**DEFAULT_OUTCOMES, **dict(f.get("outcomes", {}))},
-            timeline_min_attempts=int(f.get("timeline_min_attempts", 3)),
-            histogram_bin_s=float(f.get("histogram_bin_s", 20.0)),
+            dpi=int(f["dpi"]),
+            formats=tuple(f["formats"]),
+            font_size=float(f["font_size"]),
+            palette={**DEFAULT_PALETTE, **dict(f["palette"])},
+            edges={**DEFAULT_EDGES, **dict(f["edges"])},
+            outcomes={**DEFAULT_OUTCOMES, **dict(f["outcomes"])},
+            timeline_min_attempts=int(f["timeline_min_attempts"]),
+            histogram_bin_s=float(f["histogram_bin_s"]),
         )
 
     def policy(self, name: str) -> str:
@@ -201,9 +213,6 @@ def save_figure(fig: Figure, stem: str | Path, style: Style) -> dict[str, Path]:
 
 def write_graphviz(dot_text: str, stem: str | Path, style: Style) -> dict[str, Path]:
     """Write DOT text as `<stem>.dot` and render it with Graphviz `dot` to each format."""
-    import shutil
-    import subprocess
-
     stem = Path(stem)
     written: dict[str, Path] = {}
     dot_path = stem.parent / f"{stem.name}.dot"

@@ -9,10 +9,14 @@ placeholder (`predictor_is_placeholder`), the title says so.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
 from preempt.figures.style import FigureInputError, Style, save_figure
 
@@ -93,9 +97,6 @@ def make(table: pd.DataFrame, out_stem: str | Path, style: Style) -> dict[str, P
         ax.set_ylabel("expected makespan (s)")
     for ax in axes.flat[len(params) :]:
         ax.set_visible(False)
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch
-
     handles = [
         Line2D([], [], color=style.policy(p), lw=1.8, label=f"{p} policy")
         for p in ("reactive", "preemptive")
@@ -117,3 +118,11 @@ def make(table: pd.DataFrame, out_stem: str | Path, style: Style) -> dict[str, P
     if with_pad is None:
         fig.tight_layout(rect=(0, 0.04, 1, 1))
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig6_sweep --input sweep=metrics/makespan_sweep.csv`."""
+    del name, params
+    return make(read_sweep(inputs["sweep"]), out, style)

@@ -21,14 +21,13 @@ threshold marked. Thresholds where Eq. 1 is undefined (every success aborted) ar
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from preempt.figures.style import OKABE_ITO, FigureInputError, Style, save_figure
+from preempt.figures.style import OKABE_ITO, FigureInputError, Style, read_json, save_figure
 
 #: zoo model colours and dashes (right panel), in zoo order; the paper FCN is "ours";
 #: orange, blue and green are left to the reactive, preemptive and oracle lines
@@ -40,13 +39,6 @@ ZOO_LINES = (
     ("yellow", "-"),
     ("black", ":"),
 )
-
-
-def _read(path: Path, what: str) -> dict[str, Any]:
-    try:
-        return json.loads(Path(path).read_text())
-    except (OSError, ValueError) as err:
-        raise FigureInputError(f"{path}: cannot read {what} ({err}); run its stage") from err
 
 
 def _bounds(detect: dict[str, Any] | None) -> dict[str, tuple[float, str]]:
@@ -160,13 +152,13 @@ def draw(
     del params
     if "curves" not in inputs:
         raise FigureInputError(f"{name}: needs --input curves=metrics/zoo_curves.json")
-    curves = _read(inputs["curves"], "the zoo's curves")
+    curves = read_json(inputs["curves"], "the zoo's curves")
     authors = None
     if "stats" in inputs:
-        authors = (_read(inputs["stats"], "experiment statistics").get("preemptive") or {}).get(
+        authors = (read_json(inputs["stats"], "experiment statistics").get("preemptive") or {}).get(
             "makespan_mean_s"
         )
     elif curves.get("measured_preemptive_s") is not None:
         authors = curves["measured_preemptive_s"]
-    detect = _read(inputs["detect"], "detect metrics") if "detect" in inputs else None
+    detect = read_json(inputs["detect"], "detect metrics") if "detect" in inputs else None
     return make(curves, authors, _bounds(detect), Path(out), style)

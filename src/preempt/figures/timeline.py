@@ -11,14 +11,22 @@ is closest to those episodes' median (ties: the earliest episode).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 from matplotlib.patches import Patch
 
 from preempt.data.episodes import Episodes
-from preempt.figures.episodes import POLICIES, Conventions, durations, policy_episodes
+from preempt.figures.episodes import (
+    POLICIES,
+    Conventions,
+    durations,
+    load_attempts,
+    policy_episodes,
+)
 from preempt.figures.style import FigureInputError, Style, save_figure
 
 
@@ -121,3 +129,11 @@ def make(
         fontsize=style.font_size,
     )
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig2c_timeline --input store=data/store`."""
+    del name
+    return make(load_attempts(inputs["store"]), out, style, Conventions.from_params(params))

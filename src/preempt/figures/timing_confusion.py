@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import FigureInputError, Style, read_json, save_figure
 
 #: rows = true outcome, columns = first decision; cell names of the paper
 GRID = (("tp", "fn", "ncs"), ("fp", "tn", "ncf"))
@@ -150,3 +150,11 @@ def make(detect: Mapping[str, Any], out_stem: str | Path, style: Style) -> dict[
     fig.suptitle(title, x=0.01, ha="left", fontsize=style.font_size + 1)
     fig.tight_layout()
     return save_figure(fig, out_stem, style)
+
+
+def draw(
+    name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
+) -> dict[str, Path]:
+    """`preempt figure fig2d_timing_confusion --input detect=metrics/detect.json`."""
+    del name, params
+    return make(read_json(inputs["detect"], "the detect metrics"), out, style)

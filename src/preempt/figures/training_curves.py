@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt import config
 from preempt.figures.style import OKABE_ITO, FigureInputError, Style, require_inputs, save_figure
 
 __all__ = ["SERIES", "draw", "make", "per_epoch"]
@@ -107,8 +108,6 @@ def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig_training_curves`: inputs `plots`, `train`."""
-    from preempt import config
-
     require_inputs(name, inputs, "plots", "train")
     summary = json.loads(Path(inputs["train"]).read_text())
     try:
