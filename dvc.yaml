@@ -108,7 +108,8 @@ stages:
       - src/preempt/data/episodes.py
       - src/preempt/data/store.py
       # the downstream evaluation (the paper's rule and Eq. 1 on validation and reactive)
-      - src/preempt/training/downstream.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/downstream.py
       - src/preempt/detect/__init__.py
       - src/preempt/detect/confusion.py
       - src/preempt/detect/offline.py
@@ -116,6 +117,7 @@ stages:
       - src/preempt/detect/scorer.py
       - src/preempt/makespan/__init__.py
       - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
     params:
       - model
@@ -168,10 +170,10 @@ stages:
       - src/preempt/stages/train.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/ablation.py
+      - src/preempt/analysis/downstream.py
       - src/preempt/training/__init__.py
       - src/preempt/training/aggregate.py
       - src/preempt/training/data.py
-      - src/preempt/training/downstream.py
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
       - src/preempt/training/run.py
@@ -186,6 +188,7 @@ stages:
       - src/preempt/detect/scorer.py
       - src/preempt/makespan/__init__.py
       - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
       - conf/ablation
       - conf/model/paper_fcn.yaml
@@ -294,8 +297,9 @@ stages:
         - src/preempt/stages/__init__.py
         - src/preempt/stages/zoo_train.py
         - src/preempt/training/__init__.py
+        - src/preempt/analysis/__init__.py
+        - src/preempt/analysis/downstream.py
         - src/preempt/training/data.py
-        - src/preempt/training/downstream.py
         - src/preempt/training/fit.py
         - src/preempt/training/module.py
         - src/preempt/training/run.py
@@ -311,6 +315,7 @@ stages:
         - src/preempt/detect/scorer.py
         - src/preempt/makespan/__init__.py
         - src/preempt/makespan/formulas.py
+        - src/preempt/makespan/measured.py
         - src/preempt/makespan/params.py
       params:
         - zoo.models
@@ -319,7 +324,7 @@ stages:
         - train
         - data.window
         - data.sample_period_s
-        # the downstream evaluation in the training metrics (preempt.training.downstream)
+        # the downstream evaluation in the training metrics (preempt.analysis.downstream)
         - detect.threshold
         - detect.inclusive
         - detect.window
@@ -593,14 +598,11 @@ stages:
       - src/preempt/report
       - src/preempt/results.py
       - src/preempt/paper.py
-      # row fcn_parameters: the paper's FCN built as the train stage builds a model
+      # row fcn_parameters: the paper's FCN built by the model registry, as train builds it
       - conf/model/paper_fcn.yaml
       - src/preempt/models
-      - src/preempt/training/__init__.py
-      - src/preempt/training/data.py
-      - src/preempt/training/fit.py
-      - src/preempt/training/module.py
       # the ablation's arm table (preempt.training.aggregate.to_markdown)
+      - src/preempt/training/__init__.py
       - src/preempt/training/aggregate.py
     params:
       - data.window

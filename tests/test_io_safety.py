@@ -334,14 +334,16 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     import preempt.sim.calibrate
     import preempt.sim.closed_loop
     import preempt.sim.collect
-    import preempt.train
-    import preempt.training.ablation
+    import preempt.stages.ablation
+    import preempt.stages.train
+    import preempt.stages.zoo_train
 
     monkeypatch.setattr(preempt.sim.collect, "run_units", forbidden)
     monkeypatch.setattr(preempt.sim.calibrate, "calibrate", forbidden)
     monkeypatch.setattr(preempt.sim.closed_loop, "closed_loop", forbidden)
-    monkeypatch.setattr(preempt.train, "run_one", forbidden)
-    monkeypatch.setattr(preempt.training.ablation.subprocess, "run", forbidden)
+    monkeypatch.setattr(preempt.stages.train, "run_one", forbidden)
+    monkeypatch.setattr(preempt.stages.zoo_train, "run_one", forbidden)
+    monkeypatch.setattr(preempt.stages.ablation.subprocess, "run", forbidden)
 
 
 def _argv(command: str, out: Path, tmp_path: Path) -> list[str]:
@@ -351,15 +353,25 @@ def _argv(command: str, out: Path, tmp_path: Path) -> list[str]:
         "fetch": ["fetch", "--out", str(out), *p],
         "preprocess": ["preprocess", "--raw", str(tmp_path / "raw"), "--out", str(out), *p],
         "collect": ["collect", "--out", str(out), "--attempts", "1", "--episodes", "0", *p],
-        "train": ["train", "--out", str(out), "--metrics", str(tmp_path / "m.json"), *p],
-        "zoo-train": ["zoo-train", "gru", "--out", str(out), "--metrics", str(tmp_path / "m"), *p],
-        "train-ablation": ["train-ablation", "--runs", str(out), "--out", str(tmp_path / "a"), *p],
-        "sim-closed-loop": [
-            "sim-closed-loop", "--raw", str(tmp_path / "raw"), "--model-dir", str(out),
+        "train": [
+            "train", "--store", str(tmp_path / "store"), "--out", str(out),
+            "--work-dir", str(tmp_path / "w"), "--metrics", str(tmp_path / "m.json"),
+            "--live-dir", str(tmp_path / "live"), *p,
+        ],
+        "zoo_train": [
+            "zoo_train", "gru", "--store", str(tmp_path / "store"), "--out", str(out),
+            "--metrics", str(tmp_path / "m"), *p,
+        ],
+        "ablation": [
+            "ablation", "--store", str(tmp_path / "store"), "--runs", str(out),
+            "--out", str(tmp_path / "a"), *p,
+        ],
+        "sim_closed_loop": [
+            "sim_closed_loop", "--raw", str(tmp_path / "raw"), "--model-dir", str(out),
             "--out", str(tmp_path / "cl.json"), "--episodes", str(tmp_path / "e.csv"), *p,
         ],
-        "sim-closed-loop-raw": [
-            "sim-closed-loop", "--raw", str(tmp_path / "raw"), "--model-dir",
+        "sim_closed_loop-raw": [
+            "sim_closed_loop", "--raw", str(tmp_path / "raw"), "--model-dir",
             str(tmp_path / "model"), "--preemptive-raw", str(out),
             "--out", str(tmp_path / "cl.json"), "--episodes", str(tmp_path / "e.csv"), *p,
         ],
@@ -371,10 +383,10 @@ COMMANDS = [
     "preprocess",
     "collect",
     "train",
-    "zoo-train",
-    "train-ablation",
-    "sim-closed-loop",
-    "sim-closed-loop-raw",
+    "zoo_train",
+    "ablation",
+    "sim_closed_loop",
+    "sim_closed_loop-raw",
 ]
 
 
@@ -478,7 +490,7 @@ def test_collect_needs_an_out_unless_sharding(caplog: pytest.LogCaptureFixture) 
     assert "--out is required" in caplog.text
 
 
-def test_sim_calibrate_writes_its_files_into_a_folder_and_keeps_the_rest(
+def test_sim_calibration_writes_its_files_into_a_folder_and_keeps_the_rest(
     user_dir: Path,
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
@@ -490,22 +502,23 @@ def test_sim_calibrate_writes_its_files_into_a_folder_and_keeps_the_rest(
     summary = {"levels": [], "r50_mm": None}
     monkeypatch.setattr(preempt.sim.calibrate, "calibrate", lambda *a, **k: ([], summary))
     before = _files(user_dir)
-    assert main(["sim-calibrate", "--out", str(user_dir), "--params", str(PARAMS)]) == 0
+    assert main(["sim_calibration", "--out", str(user_dir), "--params", str(PARAMS)]) == 0
     after = _files(user_dir)
     assert {k: after[k] for k in before} == before
     assert set(after) - set(before) == {"calibration.csv", "calibration.json"}
 
     target = tmp_path / "thesis.pdf"
     target.write_bytes(b"%PDF")
-    refused(["sim-calibrate", "--out", str(target), "--params", str(PARAMS)], target)
-    refused(["sim-calibrate", "--out", str(user_dir), "--render", str(target)], target)
+    refused(["sim_calibration", "--out", str(target), "--params", str(PARAMS)], target)
+    argv = ["sim_calibration", "--out", str(user_dir), "--render", str(target)]
+    refused([*argv, "--params", str(PARAMS)], target)
     assert target.read_bytes() == b"%PDF"
 
 
-def test_train_ablation_force_resets_the_runs_folder_before_the_sweep(
+def test_ablation_force_resets_the_runs_folder_before_the_sweep(
     user_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    import preempt.training.ablation
+    import preempt.stages.ablation
 
     class StopError(Exception):
         pass
@@ -516,8 +529,9 @@ def test_train_ablation_force_resets_the_runs_folder_before_the_sweep(
         seen.append(sorted(_files(user_dir)))
         raise StopError
 
-    monkeypatch.setattr(preempt.training.ablation.subprocess, "run", sweep)
-    argv = ["train-ablation", "--runs", str(user_dir), "--out", str(tmp_path / "a")]
+    monkeypatch.setattr(preempt.stages.ablation.subprocess, "run", sweep)
+    argv = ["ablation", "--store", str(tmp_path / "store"), "--runs", str(user_dir)]
+    argv += ["--out", str(tmp_path / "a")]
     with pytest.raises(StopError):
         main([*argv, "--params", str(PARAMS), "--force"])
     assert seen == [[MARKER]]  # emptied and marked: the next run replaces it freely

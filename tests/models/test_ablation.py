@@ -6,14 +6,14 @@ import json
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pytest
 from PIL import Image
 
 from preempt import config
+from preempt.analysis import downstream
 from preempt.cli import main as cli_main
 from preempt.data.store import Store
-from preempt.training import downstream
+from preempt.report import ablation as report_ablation
 from preempt.training.fit import code_fingerprint, fit
 
 from .conftest import tiny_params
@@ -27,7 +27,7 @@ def test_downstream_is_the_detect_stage_eq1_on_the_validation_attempts(
     from preempt.detect.confusion import Confusion
     from preempt.detect.offline import decide
     from preempt.detect.rule import DecisionRule
-    from preempt.detect.stage import eq1_prediction
+    from preempt.stages.detect import eq1_prediction
 
     params = tiny_params("khanna_fcn")
     _, lit = fit(params, store, tmp_path / "w", progress=False)
@@ -77,24 +77,6 @@ def test_makespans_follow_eq1_and_eq9_forms() -> None:
     assert m["eq1_saving_pct"] == pytest.approx(100 * (1 - expected / m["eq9_reactive_s"]))
 
 
-def test_paired_comparison_pairs_by_seed() -> None:
-    from preempt.training.ablation import paired
-
-    jobs = pd.DataFrame(
-        {
-            "config": ["a", "a", "a", "b", "b", "b"],
-            "seed": [0, 1, 2, 2, 0, 1],  # b listed in another seed order
-            "m": [1.0, 2.0, 3.0, 3.5, 1.5, 2.0],
-        }
-    )
-    r = paired(jobs, "a", "b", "m")
-    assert r["diff_per_seed"] == [0.5, 0.0, 0.5]
-    assert r["diff_mean"] == pytest.approx(1 / 3)
-    assert r["diff_sd"] == pytest.approx(np.std([0.5, 0.0, 0.5], ddof=1))
-    assert 0.0 < r["paired_t_p"] < 1.0
-    assert r["baseline_sd"] == pytest.approx(1.0)
-
-
 def test_code_fingerprint_follows_the_model_module_only() -> None:
     fcn = code_fingerprint("preempt.models.fcn.DilatedFCN")
     assert fcn == code_fingerprint("preempt.models.fcn.DilatedFCN")
@@ -102,20 +84,20 @@ def test_code_fingerprint_follows_the_model_module_only() -> None:
 
 
 def test_ablation_stage_tabulates_the_downstream_makespan(store_dir: Path, tmp_path: Path) -> None:
-    """`preempt train-ablation` with `ablation=ci`: a real Hydra multirun (3 arms x 2 seeds,
-    joblib launcher), its table with the downstream makespan, the comparison and the figure."""
+    """`preempt ablation` with `ablation=ci`: a real Hydra sweep (3 arms x 2 seeds, joblib
+    launcher), its table with the downstream makespan, the comparison, the report's rows
+    built from them, and the figure."""
     params = config.compose(["ablation=ci", "ablation.n_jobs=2", "ablation.threads=1"])
     params_file = tmp_path / "params.yaml"
     params_file.write_text(config.dump_params(params))
     out, runs = tmp_path / "metrics", tmp_path / "runs"
     rc = cli_main(
         [
-            "train-ablation",
+            "ablation",
             "--store", str(store_dir),
+            "--params", str(params_file),
             "--runs", str(runs),
             "--out", str(out),
-            "--results", str(tmp_path / "results.json"),
-            "--params", str(params_file),
         ]
     )  # fmt: skip
     assert rc == 0
@@ -135,10 +117,11 @@ def test_ablation_stage_tabulates_the_downstream_makespan(store_dir: Path, tmp_p
     comparison = json.loads((out / "comparison.json").read_text())
     sampling = next(c for c in comparison["comparisons"] if c["id"] == "sampling")
     assert sampling["metrics"]["val_eq1_preemptive_s"]["seeds"] == [0, 1]
-    rows = json.loads((tmp_path / "results.json").read_text())["rows"]
-    ids = {r["id"] for r in rows}
+    inputs = {"ablation_summary": summary, "ablation_comparison": comparison}
+    rows = report_ablation.fragment(inputs, params).rows
+    ids = {r.id for r in rows}
     assert {"ablation_sampling_makespan_diff_s", "ablation_sampling_attempt_auc_diff"} <= ids
-    assert all(isinstance(r["reproduced"], int | float) for r in rows)
+    assert all(isinstance(r.reproduced, int | float) for r in rows)
     # the figure
     from preempt.figures import ablation as fig
     from preempt.figures.style import Style

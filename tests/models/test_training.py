@@ -1,5 +1,5 @@
 """Training through the real Lightning Trainer on tiny data: smoke, determinism, resume,
-export, the rivals, the `train` stage and a Hydra multirun with its aggregation."""
+export, the rivals, the `train` stage and a Hydra sweep of its module with the aggregation."""
 
 from __future__ import annotations
 
@@ -163,36 +163,47 @@ def test_rivals_train_and_report_the_same_metrics(name: str, store: Store, tmp_p
     assert metrics.keys() >= VAL_KEYS
 
 
-def test_train_stage_writes_model_metrics_and_results_row(store_dir: Path, tmp_path: Path) -> None:
+def _train_argv(store_dir: Path, tmp_path: Path) -> list[str]:
     params_file = tmp_path / "params.yaml"
     params_file.write_text(config.dump_params(tiny_params()))
-    rc = cli_main(
-        [
-            "train",
-            "--store", str(store_dir),
-            "--out", str(tmp_path / "models"),
-            "--work-dir", str(tmp_path / "ckpt"),
-            "--metrics", str(tmp_path / "metrics" / "train.json"),
-            "--live-dir", str(tmp_path / "live"),
-            "--results", str(tmp_path / "results" / "train.json"),
-            "--params", str(params_file),
-            "--no-progress",
-        ]
-    )  # fmt: skip
-    assert rc == 0
+    return [
+        "train",
+        "--store", str(store_dir),
+        "--params", str(params_file),
+        "--out", str(tmp_path / "models"),
+        "--work-dir", str(tmp_path / "ckpt"),
+        "--metrics", str(tmp_path / "metrics" / "train.json"),
+        "--live-dir", str(tmp_path / "live"),
+        "--no-progress",
+    ]  # fmt: skip
+
+
+def test_train_stage_writes_the_model_and_its_metrics(store_dir: Path, tmp_path: Path) -> None:
+    assert cli_main(_train_argv(store_dir, tmp_path)) == 0
     exported = {p.name for p in (tmp_path / "models").iterdir()}
     assert exported == {"model.pt", "detector.onnx", MARKER}
     metrics = json.loads((tmp_path / "metrics" / "train.json").read_text())
     assert metrics["model"] == "paper_fcn" and metrics.keys() >= VAL_KEYS
-    rows = json.loads((tmp_path / "results" / "train.json").read_text())["rows"]
-    assert rows[0]["id"] == "fcn_parameters"
-    assert rows[0]["paper"] == rows[0]["reproduced"] == 63992
+    assert metrics["parameters"] == 63992
+    assert metrics["val_detect_attempts"] == metrics["val_attempts"]  # downstream evaluated
+    assert (tmp_path / "live" / "metrics.json").is_file()
+    assert not (tmp_path / "results").exists()  # the rows are the report stage's
+
+
+@pytest.mark.parametrize("flag", ["--store", "--work-dir", "--live-dir", "--params"])
+def test_train_stage_requires_every_path(flag: str, store_dir: Path, tmp_path: Path) -> None:
+    argv = _train_argv(store_dir, tmp_path)
+    at = argv.index(flag)
+    with pytest.raises(SystemExit) as exit_info:
+        cli_main(argv[:at] + argv[at + 2 :])
+    assert exit_info.value.code == 2  # argparse: a required argument is missing
+    assert not (tmp_path / "models").exists()
 
 
 def test_multirun_grid_and_aggregation(store_dir: Path, tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     cmd = [
-        sys.executable, "-m", "preempt.train", "-m",
+        sys.executable, "-m", "preempt.stages.train", "-m",
         "model=paper_fcn,khanna_fcn", "seed=0", "train=ci", "train.max_attempts=null",
         "train.threads=1", "train.trainer.max_epochs=1", "train.trainer.limit_train_batches=2",
         f"+store={store_dir}", f"hydra.sweep.dir={sweep}",
@@ -202,7 +213,7 @@ def test_multirun_grid_and_aggregation(store_dir: Path, tmp_path: Path) -> None:
     jobs = sorted(sweep.glob("*/metrics.json"))
     assert [json.loads(j.read_text())["model"] for j in jobs] == ["paper_fcn", "khanna_fcn"]
     assert yaml.safe_load((sweep / "multirun.yaml").read_text())["hydra"]["mode"] == "MULTIRUN"
-    assert cli_main(["train-aggregate", str(sweep)]) == 0
+    assert cli_main(["train_aggregate", str(sweep), "--out", str(sweep)]) == 0
     summary = (sweep / "summary.md").read_text()
     assert "| model=khanna_fcn | 1 |" in summary and "| model=paper_fcn | 1 |" in summary
     assert (sweep / "summary.png").stat().st_size > 1000

@@ -1,4 +1,4 @@
-"""The zoo end to end on a tiny store: zoo-train, then the zoo stage and its outputs."""
+"""The zoo end to end on a tiny store: zoo_train, then the zoo stage and its outputs."""
 
 from __future__ import annotations
 
@@ -33,10 +33,10 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     (root / "params.yaml").write_text(config.dump_params(params))
     p = ["--params", str(root / "params.yaml"), "--store", str(store_dir), "--no-progress"]
     assert main(["train", *p, "--out", str(root / "models"), "--work-dir", str(root / "ckpt"),
-                 "--metrics", str(root / "train.json"), "--live-dir", str(root / "live"),
-                 "--results", str(root / "train_frag.json")]) == 0  # fmt: skip
+                 "--metrics", str(root / "train.json"),
+                 "--live-dir", str(root / "live")]) == 0  # fmt: skip
     for name in ("khanna_fcn", "minirocket"):
-        args = ["zoo-train", name, *p, "--out", str(root / "zoo" / name)]
+        args = ["zoo_train", name, *p, "--out", str(root / "zoo" / name)]
         assert main([*args, "--metrics", str(root / f"{name}.json")]) == 0
     assert (root / "zoo" / "minirocket" / "model.npz").is_file()
     assert (root / "zoo" / "khanna_fcn" / "model.pt").is_file()

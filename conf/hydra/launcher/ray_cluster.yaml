@@ -1,6 +1,7 @@
 # Ray via hydra-ray-launcher (pip install hydra-ray-launcher; not installed here), on a
 # running cluster (`ray start --head` first; init address "auto"):
-#   python -m preempt.train -m hydra/launcher=ray_cluster model=paper_fcn,gru seed=0,1,2
+#   python -m preempt.stages.train -m hydra/launcher=ray_cluster model=paper_fcn,gru seed=0,1,2 \
+#       +store=data/store
 defaults:
   - ray
   - _self_

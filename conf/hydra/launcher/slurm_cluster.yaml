@@ -1,5 +1,6 @@
 # SLURM via hydra-submitit-launcher (pip install hydra-submitit-launcher; not installed here):
-#   python -m preempt.train -m hydra/launcher=slurm_cluster model=paper_fcn,gru seed=0,1,2
+#   python -m preempt.stages.train -m hydra/launcher=slurm_cluster model=paper_fcn,gru seed=0,1,2 \
+#       +store=data/store
 # Composed only when selected, so the defaults never need the plugin.
 defaults:
   - submitit_slurm

@@ -46,7 +46,7 @@ def read_summary(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict) or not data.get("configurations") or "jobs" not in data:
         raise FigureInputError(
             f"{path}: expected {{'configurations': [...], 'jobs': [...]}} "
-            "(preempt train-aggregate / train-ablation)"
+            "(preempt train_aggregate / ablation)"
         )
     return data
 

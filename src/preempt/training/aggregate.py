@@ -1,4 +1,4 @@
-"""Tabulate a Hydra multirun of `python -m preempt.train -m ...`: mean ± SD across seeds.
+"""Tabulate a Hydra sweep of `python -m preempt.stages.train -m ...`: mean ± SD over seeds.
 
 Reads every `<sweep>/<job>/metrics.json` (written by each job; several sweeps may be
 given), groups the jobs by their configuration (the job's Hydra overrides, from
@@ -7,23 +7,32 @@ arm `+ablation/arm=NAME` is labelled NAME; the model name where nothing is left)
 writes `<out>/summary.csv` (one row per configuration: n seeds, mean and SD of each
 metric), `summary.json` (the same plus every job's row), `summary.md` (mean ± SD) and
 `summary.png` (bars with SD whiskers). SD is the sample SD (ddof 1); with one seed it
-is left empty. The metrics include the downstream ones of `preempt.training.downstream`
+is left empty. The metrics include the downstream ones of `preempt.analysis.downstream`
 (the paper's rule and Eq. 1 on the validation attempts; `test_*` on the held-out
 reactive set) where the jobs report them.
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import logging
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Any
 
-if TYPE_CHECKING:
-    import pandas as pd
+import numpy as np
+import pandas as pd
+import yaml
+from matplotlib.figure import Figure
+
+from preempt import io
+from preempt.errors import UserError
 
 log = logging.getLogger(__name__)
+
+
+class SweepError(UserError, ValueError):
+    """A sweep folder holds no finished job, or a job's metrics.json is not JSON."""
+
 
 #: metrics summarised (those present in the jobs' metrics.json)
 METRICS = (
@@ -59,31 +68,20 @@ ARM_OVERRIDE = "+ablation/arm="
 FIGURE_METRICS = ("val_window_auc", "val_attempt_auc", "val_window_bacc", "val_attempt_bacc")
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "sweep", type=Path, nargs="+", help="multirun directories (multirun/<date>/<time>)"
-    )
-    parser.add_argument(
-        "--out", type=Path, default=None, help="output folder (default: the first sweep)"
-    )
-
-
 def load_jobs(*sweeps: Path) -> pd.DataFrame:
     """One row per job (its metrics.json), with the job folder name and its `config`."""
-    import pandas as pd
-
     files = sorted(f for sweep in sweeps for f in sweep.glob("*/metrics.json"))
     if not files:
-        raise FileNotFoundError(
+        raise SweepError(
             f"{', '.join(map(str, sweeps))}: no */metrics.json; pass the folder of a "
-            "finished `python -m preempt.train -m ...` sweep"
+            "finished `python -m preempt.stages.train -m ...` sweep"
         )
     rows, overrides = [], []
     for f in files:
         try:
             metrics = json.loads(f.read_text())
         except json.JSONDecodeError as err:
-            raise ValueError(f"{f}: not valid JSON ({err}); rerun that job") from err
+            raise SweepError(f"{f}: not valid JSON ({err}); rerun that job") from err
         rows.append({"job": f"{f.parent.parent.name}/{f.parent.name}", **metrics})
         overrides.append(_overrides(f.parent))
     common = set.intersection(*overrides)
@@ -96,8 +94,6 @@ def load_jobs(*sweeps: Path) -> pd.DataFrame:
 
 def _overrides(job: Path) -> set[str]:
     """The job's Hydra overrides other than the seed (empty if it has no record)."""
-    import yaml
-
     path = job / ".hydra" / "overrides.yaml"
     if not path.exists():
         return set()
@@ -107,8 +103,6 @@ def _overrides(job: Path) -> set[str]:
 
 def summarise(jobs: pd.DataFrame) -> pd.DataFrame:
     """Per configuration: seeds, and mean/SD of each metric (`<metric>_mean`, `_sd`)."""
-    import pandas as pd
-
     present = [m for m in METRICS if m in jobs.columns]
     if "config" not in jobs.columns:
         jobs = jobs.assign(config=jobs["model"])
@@ -121,41 +115,37 @@ def summarise(jobs: pd.DataFrame) -> pd.DataFrame:
     return table.reset_index()
 
 
-def to_markdown(table: pd.DataFrame, metrics: list[str] | None = None) -> str:
-    """Mean ± SD per configuration (all summarised metrics unless `metrics` names some)."""
-    import pandas as pd
+def to_markdown(configurations: list[dict[str, Any]], metrics: list[str] | None = None) -> str:
+    """Mean ± SD per configuration (all summarised metrics unless `metrics` names some).
 
+    `configurations` are the records of `summary.json` (None where a value is undefined),
+    so the report rebuilds the table from that file alone.
+    """
     if metrics is None:
-        metrics = [c[: -len("_mean")] for c in table.columns if c.endswith("_mean")]
+        keys = configurations[0] if configurations else {}
+        metrics = [c[: -len("_mean")] for c in keys if c.endswith("_mean")]
     lines = [
         "| configuration | seeds | " + " | ".join(metrics) + " |",
         "| --- | --- | " + " | ".join("---" for _ in metrics) + " |",
     ]
-    for _, r in table.iterrows():
+    for r in configurations:
         cells = []
         for m in metrics:
             mean, sd = r[f"{m}_mean"], r[f"{m}_sd"]
-            if pd.isna(mean):
+            if mean is None:
                 cells.append("—")
                 continue
             text = f"{mean:.0f}" if m == "parameters" else f"{mean:.4g}"
-            cells.append(text + ("" if pd.isna(sd) else f" ± {sd:.2g}"))
+            cells.append(text + ("" if sd is None else f" ± {sd:.2g}"))
         lines.append(f"| {r['config']} | {int(r['seeds'])} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
 def figure(table: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-    import pandas as pd
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from preempt import io
-
+    """Bars of the validation metrics per configuration, SD whiskers (summary.png)."""
     metrics = [m for m in FIGURE_METRICS if f"{m}_mean" in table.columns]
-    fig, ax = plt.subplots(figsize=(1.5 + 1.6 * len(metrics), 3.2))
+    fig = Figure(figsize=(1.5 + 1.6 * len(metrics), 3.2))
+    ax = fig.subplots()
     width = 0.8 / max(len(table), 1)
     x = np.arange(len(metrics))
     for k, (_, r) in enumerate(table.iterrows()):
@@ -169,37 +159,27 @@ def figure(table: pd.DataFrame, path: Path) -> None:
     fig.tight_layout()
     with io.atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=120)
-    plt.close(fig)
 
 
-def _records(frame: pd.DataFrame) -> list[dict[str, object]]:
+def _records(frame: pd.DataFrame) -> list[dict[str, Any]]:
     """JSON-safe records (NaN -> None)."""
-    import pandas as pd
-
     clean = frame.astype(object).where(pd.notna(frame), None)
     return [dict(r) for r in clean.to_dict(orient="records")]
 
 
 def write_summary(jobs: pd.DataFrame, out: Path, png: bool = True) -> pd.DataFrame:
     """`summary.{csv,json,md}` (and `.png`) of the jobs into `out`; returns the table."""
-    from preempt import io
-
     table = summarise(jobs)
     with io.atomic_path(out / "summary.csv") as tmp:
         table.to_csv(tmp, index=False)
     keep = ["job", "config", "model", "seed", *(m for m in METRICS if m in jobs.columns)]
+    configurations = _records(table)
     io.write_json(
         out / "summary.json",
-        {"configurations": _records(table), "jobs": _records(jobs[keep])},
+        {"configurations": configurations, "jobs": _records(jobs[keep])},
     )
-    io.write_text(out / "summary.md", to_markdown(table))
+    io.write_text(out / "summary.md", to_markdown(configurations))
     if png:
         figure(table, out / "summary.png")
     log.info("wrote %s/summary.*: %d configurations, %d jobs", out, len(table), len(jobs))
     return table
-
-
-def run(args: argparse.Namespace) -> int:
-    out = args.out or args.sweep[0]
-    write_summary(load_jobs(*args.sweep), out)
-    return 0

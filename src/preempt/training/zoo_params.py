@@ -28,16 +28,16 @@ def merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 def model_params(params: dict[str, Any], name: str) -> dict[str, Any]:
     """params with `model` = conf/model/<name> and the zoo budget of `name` applied."""
-    zoo = config.section(params, "zoo")
-    if name not in zoo["models"]:
-        raise config.ConfigError(f"zoo.models has no {name!r}: one of {zoo['models']}")
-    window = int(config.section(params, "data", "window"))
+    models = config.section(params, "zoo", "models")
+    if name not in models:
+        raise config.ConfigError(f"zoo.models has no {name!r}: one of {models}")
+    window = int(params["data"]["window"])
     composed = config.compose(
         [f"model={name}", f"seed={int(params['seed'])}", f"data.window={window}"]
     )
     out = copy.deepcopy(params)
     out["model"] = composed["model"]
-    budget = (zoo.get("budgets") or {}).get(name) or {}
+    budget = config.section(params, "zoo", "budgets").get(name) or {}  # none: no budget
     unknown = set(budget) - {"model", "train"}
     if unknown:
         raise config.ConfigError(f"zoo.budgets.{name}: only model/train keys, got {unknown}")
