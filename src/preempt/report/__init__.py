@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from preempt.report import experiment_stats
+from preempt.report import ablation, experiment_stats, train
 
 #: the builder modules, in the order of the results table
-SECTIONS: tuple[ModuleType, ...] = (experiment_stats,)
+SECTIONS: tuple[ModuleType, ...] = (experiment_stats, train, ablation)
