@@ -7,12 +7,31 @@ import json
 from dataclasses import replace
 from pathlib import Path
 
+import matplotlib.image
 import numpy as np
+import pandas as pd
 import pytest
+import yaml
 
+from preempt.bt.fake import ScriptedClassifier
+from preempt.bt.runner import run_attempt
+from preempt.cli import main
 from preempt.config import load_params
-from preempt.sim.calibrate import CALIBRATION_COLUMNS, run_attempts, summarise, write_calibration
+from preempt.data.validate import validate_paths
+from preempt.figures.sim_calibration import make
+from preempt.figures.style import Style
+from preempt.report import sim_calibration
+from preempt.sim.calibrate import (
+    CALIBRATION_COLUMNS,
+    calibrate,
+    run_attempts,
+    summarise,
+    write_calibration,
+)
+from preempt.sim.collect import collect_training
 from preempt.sim.config import CalibrationConfig, SimConfig
+from preempt.sim.render import STATES, RenderUnavailableError, render_states
+from preempt.sim.robot import SimRobot
 
 CFG = SimConfig()
 #: the pre-tuning (faster) speeds: 6-13 s attempts, for tests of the machinery
@@ -84,8 +103,6 @@ def test_summary_rates_intervals_and_capture_fit(tmp_path: Path) -> None:
 
 
 def test_tiny_calibration_orders_noise_levels() -> None:
-    from preempt.sim.calibrate import calibrate
-
     cfg = replace(
         CFG, calibration=CalibrationConfig(noise_levels_mm=(0.0, 3.0), attempts=3, workers=1)
     )
@@ -97,10 +114,6 @@ def test_tiny_calibration_orders_noise_levels() -> None:
 
 
 def test_the_behaviour_tree_runs_on_the_simulator() -> None:
-    from preempt.bt.fake import ScriptedClassifier
-    from preempt.bt.runner import run_attempt
-    from preempt.sim.robot import SimRobot
-
     robot = SimRobot(CFG, hole_offset=(0.0, 0.0))
     record = run_attempt(robot, ScriptedClassifier(at=None), policy="reactive")
     assert record.outcome == "success" and robot.seated()
@@ -111,14 +124,10 @@ def test_the_behaviour_tree_runs_on_the_simulator() -> None:
 
 
 def test_render_states_writes_six_distinct_pngs(tmp_path: Path) -> None:
-    from preempt.sim.render import STATES, RenderUnavailableError, render_states
-
     try:
         paths = render_states(tmp_path, CFG, width=96, height=72)
     except RenderUnavailableError as err:
         pytest.skip(str(err))
-    import matplotlib.image
-
     images = {name: matplotlib.image.imread(paths[name]) for name in STATES}
     assert all(img.shape[:2] == (72, 96) for img in images.values())
     assert not np.array_equal(images["setup"], images["approach"])
@@ -126,9 +135,6 @@ def test_render_states_writes_six_distinct_pngs(tmp_path: Path) -> None:
 
 
 def test_collect_writes_valid_reproducible_dataset_csvs(tmp_path: Path) -> None:
-    from preempt.data.validate import validate_paths
-    from preempt.sim.collect import collect_training
-
     runs = []
     for name in ("a", "b"):
         done = collect_training(FAST, tmp_path / name, 3, seed=5)
@@ -146,23 +152,19 @@ def test_collect_writes_valid_reproducible_dataset_csvs(tmp_path: Path) -> None:
 
 
 def test_cli_stages_end_to_end(tmp_path: Path) -> None:
-    import yaml
-
-    from preempt.cli import main
-    from preempt.results import Fragment
-
     params = load_params()
     params["sim"]["calibration"] = {"noise_levels_mm": [0.875], "attempts": 2, "workers": 1}
     params["sim"]["skill"].update({k: getattr(FAST.skill, k) for k in params["sim"]["skill"]})
     params["sim"]["collect"]["workers"] = 1
     path = tmp_path / "params.yaml"
     path.write_text(yaml.safe_dump(params))
-    results = tmp_path / "fragment.json"
-    argv = ["sim-calibrate", "--out", str(tmp_path / "cal"), "--params", str(path)]
-    assert main([*argv, "--results", str(results)]) == 0
-    assert json.loads((tmp_path / "cal" / "calibration.json").read_text())["levels"]
-    rows = Fragment.read(results).rows
+    argv = ["sim_calibration", "--out", str(tmp_path / "cal"), "--params", str(path)]
+    assert main(argv) == 0
+    summary = json.loads((tmp_path / "cal" / "calibration.json").read_text())
+    rows = sim_calibration.fragment({"sim_calibration": summary}, params).rows
     assert [r.id for r in rows] == ["sim_failure_rate"] and rows[0].paper == 0.436
+    (level,) = summary["levels"]
+    assert rows[0].reproduced == 1.0 - level["success_rate"]
 
     out = tmp_path / "collected"
     argv = ["collect", "--out", str(out), "--params", str(path), "--attempts", "2"]
@@ -174,11 +176,6 @@ def test_cli_stages_end_to_end(tmp_path: Path) -> None:
 
 
 def test_calibration_figure_draws(tmp_path: Path) -> None:
-    import pandas as pd
-
-    from preempt.figures.sim_calibration import make
-    from preempt.figures.style import Style
-
     rng = np.random.default_rng(1)
     rows = []
     for level in (0.5, 0.875, 1.5):

@@ -14,8 +14,9 @@ import numpy as np
 import pytest
 
 from preempt.bt.robot import MotionState, Pose
-from preempt.sim import SimConfig, SimRobot
 from preempt.sim.attempt import wait
+from preempt.sim.config import SimConfig
+from preempt.sim.robot import SimRobot
 
 CFG = SimConfig()
 SK = CFG.skill

@@ -8,12 +8,24 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 import yaml
 
+from preempt.bt.fake import ScriptedClassifier
+from preempt.bt.runner import run_attempt
+from preempt.cli import main
 from preempt.config import load_params
+from preempt.data.contact import ContactRule
+from preempt.data.preprocess import Settings, build_store
+from preempt.data.validate import validate_paths
+from preempt.figures.sim_closed_loop import make
+from preempt.figures.style import Style
+from preempt.report import sim_closed_loop
 from preempt.sim.collect import load_shards, plan_units, run_units, save_shard, unit_seed
 from preempt.sim.config import SimConfig, SkillConfig
+from preempt.sim.robot import SimRobot
+from preempt.stages.collect import run_shard
 
 CFG = SimConfig()
 #: the pre-tuning speeds: 6-13 s attempts, for tests of the machinery (not of the timing)
@@ -39,10 +51,6 @@ def _params(tmp_path: Path, **collect: int) -> Path:
 
 def test_tree_timing_and_force_are_of_the_real_order() -> None:
     # a 3 mm offset fails all 6 iterations: the real failures last 67.8-69.0 s (MTF 68.4 s)
-    from preempt.bt.fake import ScriptedClassifier
-    from preempt.bt.runner import run_attempt
-    from preempt.sim.robot import SimRobot
-
     robot = SimRobot(CFG, hole_offset=(0.003, 0.0))
     record = run_attempt(robot, ScriptedClassifier(at=None), CFG.skill.tree_params(), "reactive")
     assert record.outcome == "failure" and record.iterations == 6
@@ -93,10 +101,6 @@ def test_workers_and_shards_give_the_same_attempts(tmp_path: Path) -> None:
 
 
 def test_collect_stage_layout_manifest_and_real_loader(tmp_path: Path) -> None:
-    from preempt.cli import main
-    from preempt.data.preprocess import Settings, build_store
-    from preempt.data.validate import validate_paths
-
     params = _params(tmp_path, training_attempts=3, reactive_episodes=2)
     out, summary = tmp_path / "raw", tmp_path / "collect.json"
     argv = ["collect", "--out", str(out), "--params", str(params), "--no-progress"]
@@ -130,8 +134,6 @@ def test_collect_stage_layout_manifest_and_real_loader(tmp_path: Path) -> None:
     assert reactive["success"].sum() == 2 and bool(reactive["success"].iloc[-1])
 
     # the merge of shards writes the same bytes as the one-process run
-    from preempt.sim.collect_app import run_shard
-
     p = load_params(params)
     shard_files = [run_shard(p, k, 2, tmp_path / "shards") for k in range(2)]
     merged = tmp_path / "merged"
@@ -142,9 +144,6 @@ def test_collect_stage_layout_manifest_and_real_loader(tmp_path: Path) -> None:
 
 
 def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
-    from preempt.cli import main
-    from preempt.results import Fragment
-
     params_path = _params(tmp_path, training_attempts=6, reactive_episodes=0)
     params = load_params(params_path)
     params["sim"]["closed_loop"].update(
@@ -157,9 +156,8 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     assert main(argv) == 0
     out = tmp_path / "cl.json"
     episodes = tmp_path / "episodes.csv"
-    fragment = tmp_path / "fragment.json"
     argv = [
-        "sim-closed-loop",
+        "sim_closed_loop",
         "--raw",
         str(raw),
         "--model-dir",
@@ -170,8 +168,6 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
         str(episodes),
         "--attempts",
         str(tmp_path / "attempts.csv"),
-        "--results",
-        str(fragment),
         "--preemptive-raw",
         str(tmp_path / "closed_loop_raw"),
         "--params",
@@ -184,12 +180,10 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     assert metrics["reactive"]["episodes"] == 2 and metrics["preemptive"]["episodes"] == 2
     conf = metrics["reactive"]["confusion"]
     assert sum(conf["counts"].values()) == conf["attempts"] >= 2
-    import pandas as pd
-
     table = pd.read_csv(episodes)
     assert list(table["policy"]) == ["reactive"] * 2 + ["preemptive"] * 2
     assert table["succeeded"].all() and (table["makespan_s"] > 0).all()
-    rows = {r.id: r for r in Fragment.read(fragment).rows}
+    rows = {r.id: r for r in sim_closed_loop.fragment({"sim_closed_loop": metrics}, params).rows}
     assert rows["sim_reactive_makespan_s"].reproduced == pytest.approx(
         table.loc[table.policy == "reactive", "makespan_s"].mean()
     )
@@ -201,18 +195,12 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     n_reactive = (per_attempt["policy"] == "reactive").sum()
     assert peaks["failures"]["attempts"] + peaks["successes"]["attempts"] == n_reactive
 
-    from preempt.figures.sim_closed_loop import make
-    from preempt.figures.style import Style
-
     written = make(table, metrics, tmp_path / "fig", Style(), per_attempt, 0.9)
     assert written["png"].stat().st_size > 10_000
 
     # the closed loop wrote its preemptive episodes in the dataset's layout; `collect
     # --policy preemptive` with the same detector, seed and count writes the same bytes,
     # and preprocess reads them beside collect's folders
-    from preempt.data.contact import ContactRule
-    from preempt.data.preprocess import Settings, build_store
-
     pre = tmp_path / "preemptive_raw"
     seed = str(params["sim"]["closed_loop"]["seed"])
     model = str(tmp_path / "model" / "model.pt")
@@ -229,7 +217,8 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     written_pre = store.attempts[store.attempts["experiment"] == "preemptive"]
     live = table.loc[table.policy == "preemptive"]
     assert len(written_pre) == live["attempts"].sum()
-    spans = written_pre["n_samples"].sum() * 0.02  # makespan: samples x 20 ms
+    # makespan: samples x the sample period
+    spans = written_pre["n_samples"].sum() * params["sim"]["sensor"]["sample_period_s"]
     assert spans == pytest.approx(live["makespan_s"].sum(), abs=1e-6)
     assert (written_pre["detector_n_outputs"] > 0).any()
     ours = sorted(p.relative_to(pre) for p in pre.rglob("*") if p.is_file())
@@ -246,8 +235,6 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
 def test_preemptive_collection_needs_a_detector(
     tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    from preempt.cli import main
-
     argv = ["collect", "--out", str(tmp_path / "x"), "--params", str(_params(tmp_path))]
     assert main([*argv, "--policy", "preemptive", "--episodes", "1"]) == 2
     assert "--policy preemptive needs --model" in caplog.text

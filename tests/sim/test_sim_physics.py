@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from preempt.bt.robot import MotionState, Pose, Robot
-from preempt.sim import SimConfig, SimRobot, run_scripted_attempt
-from preempt.sim.attempt import wait
+from preempt.sim.attempt import run_scripted_attempt, wait
+from preempt.sim.config import SimConfig
+from preempt.sim.robot import SimRobot
 from preempt.sim.scene import ring_segment_vertices
 
 CFG = SimConfig()
@@ -45,7 +46,7 @@ def test_noise_free_attempts_succeed(robot: SimRobot) -> None:
     successes = 0
     for seed in range(20):
         robot.reset(seed, hole_offset=(0.0, 0.0))
-        result = run_scripted_attempt(robot, CFG.skill)
+        result = run_scripted_attempt(robot, CFG.skill, CFG.sensor.sample_period_s)
         successes += result.success
         assert result.success == robot.seated()
     assert successes >= 19
@@ -54,7 +55,7 @@ def test_noise_free_attempts_succeed(robot: SimRobot) -> None:
 @pytest.mark.parametrize("angle", [0.0, math.pi / 2, 1.25 * math.pi])
 def test_three_mm_offsets_fail(robot: SimRobot, angle: float) -> None:
     robot.reset(0, hole_offset=(0.003 * math.cos(angle), 0.003 * math.sin(angle)))
-    result = run_scripted_attempt(robot, CFG.skill)
+    result = run_scripted_attempt(robot, CFG.skill, CFG.sensor.sample_period_s)
     assert not result.success
     assert result.iterations == CFG.skill.iterations
     # the bearing rests on the plate's top face, not in the hole
@@ -121,11 +122,11 @@ def test_same_seed_same_wrench_stream(robot: SimRobot) -> None:
     streams = []
     for _ in range(2):
         robot.reset(7)
-        run_scripted_attempt(robot, CFG.skill)
+        run_scripted_attempt(robot, CFG.skill, CFG.sensor.sample_period_s)
         streams.append(robot.samples())
     np.testing.assert_array_equal(streams[0], streams[1])
     robot.reset(8)
-    run_scripted_attempt(robot, CFG.skill)
+    run_scripted_attempt(robot, CFG.skill, CFG.sensor.sample_period_s)
     other = robot.samples()
     n = min(len(other), len(streams[0]))
     assert not np.array_equal(other[:n, 1:], streams[0][:n, 1:])

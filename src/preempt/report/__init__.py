@@ -12,7 +12,13 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from preempt.report import ablation, experiment_stats, train
+from preempt.report import ablation, experiment_stats, sim_calibration, sim_closed_loop, train
 
 #: the builder modules, in the order of the results table
-SECTIONS: tuple[ModuleType, ...] = (experiment_stats, train, ablation)
+SECTIONS: tuple[ModuleType, ...] = (
+    experiment_stats,
+    train,
+    ablation,
+    sim_calibration,
+    sim_closed_loop,
+)

@@ -5,7 +5,8 @@ attempts, and the outcome is set by the physics, not by the tree's control flow.
 script issues the same commands the tree's skill does (paper, "Twist Insert BT Skill"):
 move above the hole, descend until contact, then up to N iterations of {twist by a fixed
 angle with alternating direction, lift 1 mm, push down, check "At Z"}. It drives the
-robot through the non-blocking interface only, one 20 ms tick at a time.
+robot through the non-blocking interface only, one tick (`sim.sensor.sample_period_s`)
+at a time.
 """
 
 from __future__ import annotations
@@ -49,9 +50,13 @@ def _press_down(
 
 
 def run_scripted_attempt(
-    robot: Robot, skill: SkillConfig, tick: float = 0.02, hole: Pose | None = None
+    robot: Robot, skill: SkillConfig, tick: float, hole: Pose | None = None
 ) -> AttemptResult:
-    """Run one attempt on `robot` (already reset) and report whether it seated."""
+    """Run one attempt on `robot` (already reset) and report whether it seated.
+
+    `tick` is how often the skill polls the robot (`sim.sensor.sample_period_s`, the
+    behaviour tree's tick too).
+    """
     hole = hole if hole is not None else Pose(0.0, 0.0, 0.0)
     t0 = robot.now()
     bottom = hole.z - skill.overshoot

@@ -24,10 +24,12 @@ from typing import Any
 
 import numpy as np
 from scipy import optimize, stats
+from tqdm import tqdm
 
 from preempt import io
 from preempt.sim.attempt import run_scripted_attempt
 from preempt.sim.config import SimConfig
+from preempt.sim.robot import SimRobot
 
 __all__ = ["CALIBRATION_COLUMNS", "calibrate", "run_attempts", "summarise", "write_calibration"]
 
@@ -49,8 +51,6 @@ _worker_robot: Any = None
 
 def _init_worker(cfg: SimConfig) -> None:
     global _worker_robot
-    from preempt.sim.robot import SimRobot
-
     _worker_robot = SimRobot(cfg)
 
 
@@ -58,7 +58,7 @@ def _one(task: tuple[float, int, float, float, int]) -> dict[str, Any]:
     noise_mm, index, ox, oy, seed = task
     robot = _worker_robot
     robot.reset(seed, hole_offset=(ox, oy))
-    result = run_scripted_attempt(robot, robot.cfg.skill)
+    result = run_scripted_attempt(robot, robot.cfg.skill, robot.cfg.sensor.sample_period_s)
     return {
         "noise_sd_mm": noise_mm,
         "attempt": index,
@@ -85,8 +85,6 @@ def run_attempts(
     cfg: SimConfig, tasks: list[tuple[float, int, float, float, int]], workers: int = 1
 ) -> list[dict[str, Any]]:
     """Run scripted attempts (noise_mm, index, offset_x, offset_y, seed), in order."""
-    from tqdm import tqdm
-
     if workers <= 1:
         _init_worker(cfg)
         return [_one(t) for t in tqdm(tasks, desc="sim attempts", unit="attempt", leave=False)]

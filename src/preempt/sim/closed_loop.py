@@ -12,10 +12,10 @@ preemptive episodes and compares them with Eq. 9 / Eq. 1. Here every step is sim
    (TP, FN, TN, FP, NCS, NCF) and the timings MTS, MTF, MTN on independent attempts;
 3. `sim.closed_loop.preemptive_episodes` episodes run under the preemptive policy: a Neg
    preempts the attempt and the episode restarts with new pose noise;
-4. measured makespans (sum of attempt times, samples x 20 ms, to the first success) are
-   set against Eq. 9 (reactive) and Eq. 1 (preemptive), printed and derived
-   (`preempt.makespan.formulas`, `preempt.detect.stage.eq1_prediction`), evaluated at
-   the reactive episodes' own rates and times.
+4. measured makespans (sum of attempt times, samples x `sim.sensor.sample_period_s`, to
+   the first success) are set against Eq. 9 (reactive) and Eq. 1 (preemptive), printed
+   and derived (`preempt.makespan.formulas`, `preempt.makespan.measured.eq1_prediction`),
+   evaluated at the reactive episodes' own rates and times.
 Episode seeds come from `sim.closed_loop.seed`, not the training data's.
 """
 
@@ -24,13 +24,19 @@ from __future__ import annotations
 import logging
 import tempfile
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
+from preempt import io
+from preempt.data.preprocess import Settings, build_store
+from preempt.detect.confusion import Confusion
+from preempt.makespan.formulas import PAPER_STEP_S, eq9_printed, reactive_array
+from preempt.makespan.measured import eq1_prediction
 from preempt.sim.collect import (
     SimAttempt,
     dataset_folders,
@@ -39,45 +45,18 @@ from preempt.sim.collect import (
     write_collection,
 )
 from preempt.sim.config import SimConfig
+from preempt.sim.detector import DetectorFactory
+from preempt.training.fit import export, fit
 
-__all__ = ["DetectorFactory", "closed_loop", "episode_table", "predictions", "train_detector"]
+__all__ = ["closed_loop", "episode_table", "predictions", "train_detector"]
 
 log = logging.getLogger(__name__)
-DT = 0.02  # the tree's tick = the F/T sample period
-
-
-@dataclass(frozen=True)
-class DetectorFactory:
-    """Builds one `OnlineDetector` per process from a model file (picklable)."""
-
-    model_path: Path
-    rule: Any  # preempt.detect.rule.DecisionRule
-    contact: Any  # preempt.data.contact.ContactRule
-
-    @classmethod
-    def from_params(cls, model_path: Path, params: dict[str, Any]) -> DetectorFactory:
-        from preempt.data.contact import ContactRule
-        from preempt.detect.rule import DecisionRule
-
-        rule = DecisionRule.from_params(params["detect"], window=int(params["data"]["window"]))
-        return cls(Path(model_path), rule, ContactRule.from_params(params["data"]))
-
-    def __call__(self) -> Any:
-        from preempt.detect.incremental import make_stepper
-        from preempt.detect.online import OnlineDetector
-        from preempt.detect.scorer import load_scorer
-
-        return OnlineDetector(make_stepper(load_scorer(self.model_path)), self.rule, self.contact)
 
 
 def train_detector(
     params: dict[str, Any], raw: Path, out_dir: Path, max_epochs: int, progress: bool = False
 ) -> dict[str, Any]:
     """Fit the detector on raw/<training folder>; export model.pt into out_dir."""
-    from preempt import io
-    from preempt.data.preprocess import Settings, build_store
-    from preempt.training.fit import export, fit
-
     data = params["data"]
     settings = Settings.from_params(data)
     training = settings.experiments["training"]
@@ -85,7 +64,7 @@ def train_detector(
     store = build_store(raw, settings)
     train = dict(params["train"])
     train["trainer"] = dict(train["trainer"])
-    budget = train["trainer"].get("max_epochs") or max_epochs
+    budget = train["trainer"]["max_epochs"] or max_epochs
     train["trainer"]["max_epochs"] = min(int(budget), int(max_epochs))
     train["resume"] = False
     fit_params = {**params, "train": train}
@@ -134,14 +113,14 @@ def attempt_table(results: list[list[SimAttempt]], policy: str) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def confusion(results: list[list[SimAttempt]]) -> Any:
+def confusion(results: list[list[SimAttempt]]) -> Confusion:
     """The detector's confusion matrix and timings over the attempts of `results`."""
-    from preempt.detect.confusion import Confusion
-
     flat = [a for r in results for a in r]
     code = np.array([{"Pos": 1, "Neg": -1}.get(a.decision or "", 0) for a in flat])
-    # a decision on sample i is at (i + 1) x 20 ms (the "samples" convention)
-    t = np.array([np.nan if a.decision_time_s is None else a.decision_time_s + DT for a in flat])
+    # a decision on sample i is at (i + 1) x the sample period (the "samples" convention)
+    t = np.array(
+        [np.nan if a.decision_time_s is None else a.decision_time_s + a.period_s for a in flat]
+    )
     return Confusion.from_decisions(
         np.array([a.label == 1 for a in flat]),
         code,
@@ -150,11 +129,8 @@ def confusion(results: list[list[SimAttempt]]) -> Any:
     )
 
 
-def predictions(reactive: Any) -> dict[str, Any]:
+def predictions(reactive: Confusion) -> dict[str, Any]:
     """Eq. 9 and Eq. 1 (printed and derived) at the reactive episodes' measured values."""
-    from preempt.detect.stage import eq1_prediction
-    from preempt.makespan.formulas import PAPER_STEP_S, eq9_printed, reactive_array
-
     c = reactive.counts
     n = reactive.attempts
     p_s = (c["tp"] + c["fn"] + c["ncs"]) / n
@@ -165,7 +141,8 @@ def predictions(reactive: Any) -> dict[str, Any]:
             reactive_array(p_s, reactive.mts_s, reactive.mtf_s, PAPER_STEP_S)
         )
         out["eq9_derived_step0_s"] = float(reactive_array(p_s, reactive.mts_s, reactive.mtf_s, 0.0))
-    out["eq1"] = eq1_prediction(reactive)
+    # no Neg decision at all: P_FN = P_TN = 0, so MTN's term vanishes (0 s stands in for it)
+    out["eq1"] = eq1_prediction(reactive.eq1_args(mtn_if_no_neg_s=0.0))
     return out
 
 
@@ -205,6 +182,36 @@ def _stats(x: np.ndarray) -> dict[str, float]:
     }
 
 
+def _policy_metrics(
+    reactive: list[list[SimAttempt]], preemptive: list[list[SimAttempt]], table: pd.DataFrame
+) -> dict[str, Any]:
+    """Both policies' makespans and confusion matrices, Eq. 9 / Eq. 1, saving, rank test."""
+    conf_r = confusion(reactive)
+    conf_p = confusion(preemptive)
+    pred = predictions(conf_r)
+    span_r = table.loc[table.policy == "reactive", "makespan_s"].to_numpy()
+    span_p = table.loc[table.policy == "preemptive", "makespan_s"].to_numpy()
+    kw = stats.kruskal(span_r, span_p) if len(set(span_r) | set(span_p)) > 1 else None
+    return {
+        "reactive": {
+            "episodes": len(reactive),
+            "makespan": _stats(span_r),
+            "confusion": conf_r.as_dict(),
+            "peak_p_failure": separability(reactive, (0.5, 0.7, 0.8, 0.9)),
+        },
+        "preemptive": {
+            "episodes": len(preemptive),
+            "makespan": _stats(span_p),
+            "attempts": int(table.loc[table.policy == "preemptive", "attempts"].sum()),
+            "preempted": int(table.loc[table.policy == "preemptive", "preempted"].sum()),
+            "live_confusion": conf_p.as_dict(),
+        },
+        "predictions": pred,
+        "saving_pct": float(100 * (1 - span_p.mean() / span_r.mean())),
+        "kruskal_p": None if kw is None else float(kw.pvalue),
+    }
+
+
 def closed_loop(
     params: dict[str, Any],
     raw: Path,
@@ -220,8 +227,6 @@ def closed_loop(
     dataset=sim`), exactly as `preempt collect --policy preemptive` with this detector,
     seed and count would write them.
     """
-    from scipy import stats
-
     cfg = SimConfig.from_mapping(params["sim"])
     cl = cfg.closed_loop
     n_workers = cl.workers if workers is None else workers
@@ -253,12 +258,6 @@ def closed_loop(
         [episode_table(reactive, "reactive"), episode_table(preemptive, "preemptive")],
         ignore_index=True,
     )
-    conf_r = confusion(reactive)
-    conf_p = confusion(preemptive)
-    pred = predictions(conf_r)
-    span_r = table.loc[table.policy == "reactive", "makespan_s"].to_numpy()
-    span_p = table.loc[table.policy == "preemptive", "makespan_s"].to_numpy()
-    kw = stats.kruskal(span_r, span_p) if len(set(span_r) | set(span_p)) > 1 else None
     sim_seconds = float(sum(a.duration_s for r in results for a in r))
     metrics = {
         "detector": {
@@ -266,105 +265,17 @@ def closed_loop(
             "train": {k: v for k, v in train_metrics.items() if not isinstance(v, list)},
             "fit_wall_s": t_train,
         },
-        "reactive": {
-            "episodes": len(reactive),
-            "makespan": _stats(span_r),
-            "confusion": conf_r.as_dict(),
-            "peak_p_failure": separability(reactive, (0.5, 0.7, 0.8, 0.9)),
-        },
-        "preemptive": {
-            "episodes": len(preemptive),
-            "makespan": _stats(span_p),
-            "attempts": int(table.loc[table.policy == "preemptive", "attempts"].sum()),
-            "preempted": int(table.loc[table.policy == "preemptive", "preempted"].sum()),
-            "live_confusion": conf_p.as_dict(),
-        },
-        "predictions": pred,
-        "saving_pct": float(100 * (1 - span_p.mean() / span_r.mean())),
-        "kruskal_p": None if kw is None else float(kw.pvalue),
+        **_policy_metrics(reactive, preemptive, table),
         "timing": {
             "episodes_wall_s": t_run,
             "simulated_s": sim_seconds,
             "workers": n_workers,
             "realtime_factor_per_worker": sim_seconds / max(t_run * n_workers, 1e-9),
         },
-        "seeds": {"episodes": cl.seed, "training": params.get("seed", 0)},
+        "seeds": {"episodes": cl.seed, "training": params["seed"]},
     }
     attempts = pd.concat(
         [attempt_table(reactive, "reactive"), attempt_table(preemptive, "preemptive")],
         ignore_index=True,
     )
     return metrics, table, attempts
-
-
-def results_fragment(metrics: dict[str, Any]) -> Any:
-    """Rows for the results table (paper None: these are the simulation's own numbers)."""
-    from preempt.results import Fragment, Row
-
-    r, p, pred = metrics["reactive"], metrics["preemptive"], metrics["predictions"]
-    eq1 = pred["eq1"]
-    n_r, n_p = r["episodes"], p["episodes"]
-    candidates = [
-        (
-            "sim_reactive_makespan_s",
-            "Simulated reactive makespan (mean)",
-            r["makespan"]["mean_s"],
-            "s",
-            f"{n_r} simulated episodes; sum of attempt times to first success",
-        ),
-        (
-            "sim_preemptive_makespan_s",
-            "Simulated preemptive makespan (mean)",
-            p["makespan"]["mean_s"],
-            "s",
-            f"{n_p} simulated episodes with the detector trained on simulated data",
-        ),
-        (
-            "sim_eq9_predicted_s",
-            "Eq. 9 (derived, unit step) at the simulated reactive rates",
-            pred.get("eq9_derived_step1_s"),
-            "s",
-            "P_S, MTS, MTF of the simulated reactive attempts",
-        ),
-        (
-            "sim_eq1_predicted_s",
-            "Eq. 1 (derived, unit step) at the simulated confusion matrix",
-            eq1.get("derived_step1_s"),
-            "s",
-            "the detector's TP..NCF, MTS, MTF, MTN on the simulated reactive attempts",
-        ),
-        (
-            "sim_eq1_printed_s",
-            "Eq. 1 as printed at the simulated confusion matrix",
-            eq1.get("eq1_printed_s"),
-            "s",
-            "same inputs as sim_eq1_predicted_s",
-        ),
-        (
-            "sim_makespan_saving_pct",
-            "Simulated saving of preemption",
-            metrics["saving_pct"],
-            "%",
-            "1 - preemptive / reactive mean makespan",
-        ),
-        (
-            "sim_detector_p_tn",
-            "Simulated P_TN (reactive attempts)",
-            r["confusion"]["rates"]["tn"],
-            "fraction",
-            "joint probability over attempts",
-        ),
-        (
-            "sim_detector_p_fn",
-            "Simulated P_FN (reactive attempts)",
-            r["confusion"]["rates"]["fn"],
-            "fraction",
-            "joint probability over attempts",
-        ),
-    ]
-    rows = [
-        Row(id=i, quantity=q, paper=None, reproduced=float(v), unit=u, note=n)
-        for i, q, v, u, n in candidates
-        if v is not None and np.isfinite(v)
-    ]
-    return Fragment(rows=rows)

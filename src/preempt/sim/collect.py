@@ -28,15 +28,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
+import torch
+from tqdm import tqdm
 
-from preempt import io
+from preempt import config, io
 from preempt.bt.robot import Classifier, Decision
+from preempt.bt.runner import run_attempt
 from preempt.columns import FT_COLUMNS
 from preempt.sim.config import SimConfig
+from preempt.sim.robot import SimRobot
 
 if TYPE_CHECKING:
     from preempt.bt.tree import Policy
-    from preempt.sim.robot import SimRobot
 
 __all__ = [
     "EPOCH",
@@ -46,7 +49,9 @@ __all__ = [
     "Unit",
     "attempt_csv",
     "collect_episodes",
+    "collect_shard",
     "collect_training",
+    "collection_plan",
     "dataset_folders",
     "load_shards",
     "plan_units",
@@ -111,11 +116,12 @@ class SimAttempt:
     decision: str | None
     decision_time_s: float | None
     frame: pd.DataFrame  # runner's AttemptRecord.frame(): Timestamp (s), F_x..T_z, ...
+    period_s: float  # the tree's tick = the sensor's sample period (sim.sensor)
 
     @property
     def duration_s(self) -> float:
         """Samples x period (the convention of `stats.time_source: samples`)."""
-        return len(self.frame) * 0.02
+        return len(self.frame) * self.period_s
 
     def manifest_row(self) -> dict[str, Any]:
         return {
@@ -141,6 +147,32 @@ def unit_seed(base: int, experiment: str, unit: int, attempt: int = 0) -> int:
     return int(state.generate_state(1)[0])
 
 
+def collection_plan(
+    cfg: SimConfig,
+    attempts: int | None = None,
+    episodes: int | None = None,
+    policy: str = "reactive",
+) -> dict[str, tuple[int, str, bool]]:
+    """What stage `collect` runs: {experiment: (count, policy, episode?)}; None: `cfg`'s count.
+
+    Training attempts are always reactive (a preempted attempt has no outcome to learn);
+    the episodes run under `policy` and are keyed by it. A count of 0 leaves its entry out.
+    """
+    n_train = cfg.collect.training_attempts if attempts is None else attempts
+    if episodes is not None:
+        n_episodes = episodes
+    elif policy == "reactive":
+        n_episodes = cfg.collect.reactive_episodes
+    else:
+        n_episodes = cfg.closed_loop.preemptive_episodes
+    plan: dict[str, tuple[int, str, bool]] = {}
+    if n_train > 0:
+        plan["training"] = (n_train, "reactive", False)
+    if n_episodes > 0:
+        plan[policy] = (n_episodes, policy, True)
+    return plan
+
+
 def plan_units(counts: dict[str, tuple[int, str, bool]]) -> list[Unit]:
     """Units of every experiment: {key: (count, policy, episode?)}, in key then index order."""
     return [
@@ -153,12 +185,17 @@ def plan_units(counts: dict[str, tuple[int, str, bool]]) -> list[Unit]:
 def _run_attempt(
     robot: SimRobot, classifier: Classifier, unit: Unit, attempt: int, base_seed: int
 ) -> SimAttempt:
-    from preempt.bt.runner import run_attempt
-
     seed = unit_seed(base_seed, unit.experiment, unit.index, attempt)
     robot.reset(seed)
     classifier.reset()
-    record = run_attempt(robot, classifier, robot.cfg.skill.tree_params(), policy=unit.policy)  # type: ignore[arg-type]
+    period = robot.cfg.sensor.sample_period_s
+    record = run_attempt(
+        robot,
+        classifier,
+        robot.cfg.skill.tree_params(),
+        policy=unit.policy,  # type: ignore[arg-type]
+        period_s=period,
+    )
     frame = record.frame()
     offset = (float(robot.hole_offset[0]), float(robot.hole_offset[1]))
     t_decision = None
@@ -176,6 +213,7 @@ def _run_attempt(
         record.decision,
         t_decision,
         frame,
+        period,
     )
 
 
@@ -199,14 +237,7 @@ _worker: dict[str, Any] = {}
 
 
 def _init_worker(cfg: SimConfig, factory: ClassifierFactory | None, base_seed: int) -> None:
-    from preempt.sim.robot import SimRobot
-
-    try:  # one core per worker: torch (if a detector loads it) must not spread out
-        import torch
-
-        torch.set_num_threads(1)
-    except ImportError:  # pragma: no cover - torch is a dependency
-        pass
+    torch.set_num_threads(1)  # one core per worker: a detector's torch must not spread out
     _worker.update(
         robot=SimRobot(cfg),
         classifier=factory() if factory is not None else NeverDecides(),
@@ -232,8 +263,6 @@ def run_units(
     `classifier` builds each process's classifier (None: `NeverDecides`); it is used for
     every unit, so a reactive unit with a detector records its decisions.
     """
-    from tqdm import tqdm
-
     bar = {
         "total": len(units),
         "desc": desc,
@@ -250,6 +279,26 @@ def run_units(
 
 
 # --- shards (Hydra multirun / cluster jobs) --------------------------------------------
+def collect_shard(
+    cfg: SimConfig,
+    plan: dict[str, tuple[int, str, bool]],
+    seed: int,
+    shard: tuple[int, int],
+    path: Path,
+    workers: int,
+    classifier: ClassifierFactory | None = None,
+    progress: bool = False,
+) -> int:
+    """Run shard K of N (`shard`: every N-th unit of `plan` from K) into `path`; units run."""
+    k, n = shard
+    if not 0 <= k < n:
+        raise ValueError(f"shard must be in [0, {n}), got {k}")
+    units = plan_units(plan)[k::n]
+    save_shard(run_units(cfg, units, seed, workers, classifier, progress=progress), path)
+    log.info("shard %d/%d: %d units -> %s", k, n, len(units), path)
+    return len(units)
+
+
 def save_shard(results: Sequence[list[SimAttempt]], path: Path) -> None:
     """One Parquet file of a shard's attempts (frames stacked, with their keys)."""
     frames = []
@@ -259,6 +308,7 @@ def save_shard(results: Sequence[list[SimAttempt]], path: Path) -> None:
             for key, value in a.manifest_row().items():
                 f[key] = value
             f["offset_x"], f["offset_y"] = a.offset
+            f["period_s"] = a.period_s
             frames.append(f)
     table = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
     with io.atomic_path(path) as tmp:
@@ -293,6 +343,7 @@ def load_shards(paths: Sequence[Path]) -> list[list[SimAttempt]]:
                 g[frame_columns[:-1]]
                 .assign(decision=g["decision"].to_numpy())
                 .reset_index(drop=True),
+                float(row["period_s"]),
             )
             units.setdefault((a.experiment, a.unit), []).append(a)
     ordered = sorted(units, key=lambda k: (EXPERIMENT_STREAMS.get(k[0], 99), k[0], k[1]))
@@ -351,18 +402,9 @@ def write_dataset(
     return rows
 
 
-#: the public dataset's experiment folders (params `data.experiments` may rename them)
-DATASET_FOLDERS = {
-    "training": "Twist-Training",
-    "reactive": "Twist-Reactive-Verification",
-    "preemptive": "Twist-Preemptive-Verification",
-}
-
-
 def dataset_folders(params: dict[str, Any]) -> dict[str, str]:
-    """Folder of each experiment: params `data.experiments`, else the public dataset's."""
-    named = dict(params.get("data", {}).get("experiments", {}))
-    return {k: named.get(k, default) for k, default in DATASET_FOLDERS.items()}
+    """Folder of each experiment key (params `data.experiments`, which must name all three)."""
+    return {k: str(config.section(params, "data", "experiments", k)) for k in EXPERIMENT_STREAMS}
 
 
 def write_collection(

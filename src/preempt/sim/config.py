@@ -13,6 +13,10 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 from typing import Any, TypeVar
 
+from preempt.bt.robot import Pose
+from preempt.bt.tree import TwistInsertParams
+from preempt.schema import ConfigError
+
 __all__ = [
     "CalibrationConfig",
     "ClosedLoopConfig",
@@ -131,11 +135,8 @@ class SkillConfig:
     iterations: int = 6
     timeout_s: float = 120.0  # robot-clock limit on the tree's insertion process
 
-    def tree_params(self, hole: Any = None) -> Any:
-        """The behaviour tree's `TwistInsertParams` with these numbers (hole: a `Pose`)."""
-        from preempt.bt.robot import Pose
-        from preempt.bt.tree import TwistInsertParams
-
+    def tree_params(self, hole: Pose | None = None) -> TwistInsertParams:
+        """The behaviour tree's `TwistInsertParams` with these numbers."""
         return TwistInsertParams(
             hole=hole if hole is not None else Pose(0.0, 0.0, 0.0),
             **{f.name: getattr(self, f.name) for f in fields(self)},
@@ -246,7 +247,17 @@ class SimConfig:
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any]) -> SimConfig:
-        """Build from the `sim` section of params.yaml; unknown keys are an error."""
+        """Build from the `sim` section of params.yaml; unknown keys are an error.
+
+        A bad value is a `ConfigError` (one line naming the key, exit 2 from `preempt`).
+        """
+        try:
+            return cls._from_mapping(mapping)
+        except ValueError as err:
+            raise ConfigError(str(err)) from err
+
+    @classmethod
+    def _from_mapping(cls, mapping: Mapping[str, Any]) -> SimConfig:
         top = dict(mapping)
         top.pop("name", None)
         parts = {

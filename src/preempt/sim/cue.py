@@ -23,6 +23,9 @@ import numpy as np
 import pandas as pd
 
 from preempt.columns import FT_COLUMNS as CHANNELS
+from preempt.data.contact import ContactRule
+from preempt.data.preprocess import Settings, build_store
+from preempt.data.store import Store
 
 __all__ = [
     "attempt_features",
@@ -55,16 +58,11 @@ def _traces(store: Any, experiment: str) -> list[Trace]:
 
 def traces_from_store(path: str | Path, experiment: str = "training") -> list[Trace]:
     """The traces of a saved store (stage preprocess's output)."""
-    from preempt.data.store import Store
-
     return _traces(Store.load(path), experiment)
 
 
 def traces_from_raw(folder: str | Path) -> list[Trace]:
     """The same from a folder of attempt CSVs, parsed as stage preprocess does."""
-    from preempt.data.contact import ContactRule
-    from preempt.data.preprocess import Settings, build_store
-
     folder = Path(folder)
     settings = Settings(experiments={"training": folder.name}, contact=ContactRule())
     return _traces(build_store(folder.parent, settings), "training")

@@ -11,8 +11,10 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 from pathlib import Path
 
+import matplotlib.image
 import mujoco
 import numpy as np
 
@@ -37,8 +39,6 @@ def _renderer(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
     try:
         return mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # the GL backends raise assorted types
-        import os
-
         raise RenderUnavailableError(
             f"MuJoCo offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}: "
             f"{err}. Fix: run with MUJOCO_GL=egl (needs libEGL and a GPU or Mesa's EGL) or "
@@ -108,8 +108,6 @@ def render_states(
         snap("failed")
     finally:
         renderer.close()
-
-    import matplotlib.image
 
     out_dir = Path(out_dir)
     paths = {}

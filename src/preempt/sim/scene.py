@@ -61,10 +61,9 @@ def _fmt(values: np.ndarray | list[float] | tuple[float, ...]) -> str:
     return " ".join(f"{float(v):.9g}" for v in np.ravel(values))
 
 
-def scene_xml(cfg: SimConfig) -> str:
-    """The MJCF text of the scene (no file: the model is compiled from this string)."""
-    g, d = cfg.geometry, cfg.drive
-    r_b, h_b = g.bearing_radius, g.bearing_height
+def _plate_xml(cfg: SimConfig) -> tuple[str, str, str]:
+    """The plate's ring meshes (assets), their geoms and the visual fill strips around them."""
+    g = cfg.geometry
     meshes = "\n".join(
         f'    <mesh name="ring{k}" vertex="{_fmt(ring_segment_vertices(cfg, k))}"/>'
         for k in range(g.segments)
@@ -86,9 +85,41 @@ def scene_xml(cfg: SimConfig) -> str:
         f'pos="{cx:.6g} {cy:.6g} {depth / 2:.6g}" size="{sx:.6g} {sy:.6g} {depth / 2:.6g}"/>'
         for cx, cy, sx, sy in fill
     )
+    return meshes, ring, fills
+
+
+def _gripper_xml(cfg: SimConfig, pad: str, inertia_rz: float) -> str:
+    """The gripper body: F/T site, the bearing (the only colliding geom) and the fingers."""
+    g, d = cfg.geometry, cfg.drive
+    r_b, h_b = g.bearing_radius, g.bearing_height
+    lever = g.sensor_to_tip
+    finger_x = r_b + 0.005
+    return f"""{pad}<body name="gripper" gravcomp="1">
+{pad}  <inertial pos="0 0 {lever / 2:.6g}" mass="{d.carriage_mass}"
+{pad}    diaginertia="{inertia_rz:.6g} {inertia_rz:.6g} {inertia_rz:.6g}"/>
+{pad}  <site name="ft" pos="0 0 {lever:.6g}" quat="0 1 0 0" size="0.006"/>
+{pad}  <site name="tcp" pos="0 0 0" size="0.002" rgba="1 0 0 1"/>
+{pad}  <geom name="bearing" type="cylinder" size="{r_b:.6g} {h_b / 2:.6g}"
+{pad}    pos="0 0 {h_b / 2:.6g}" contype="1" conaffinity="0" condim="3"
+{pad}    friction="{g.friction} 0.005 0.0001" rgba="0.78 0.8 0.85 1" mass="0"/>
+{pad}  <geom type="cylinder" class="visual" size="{r_b * 0.45:.6g} {h_b / 2 + 0.0002:.6g}"
+{pad}    pos="0 0 {h_b / 2:.6g}" rgba="0.25 0.25 0.28 1"/>
+{pad}  <geom type="box" class="visual" size="0.004 0.012 0.02"
+{pad}    pos="{finger_x:.6g} 0 {h_b + 0.012:.6g}"/>
+{pad}  <geom type="box" class="visual" size="0.004 0.012 0.02"
+{pad}    pos="{-finger_x:.6g} 0 {h_b + 0.012:.6g}"/>
+{pad}  <geom type="box" class="visual" rgba="0.2 0.22 0.25 1"
+{pad}    size="{finger_x + 0.01:.6g} 0.03 {(lever - h_b - 0.032) / 2:.6g}"
+{pad}    pos="0 0 {(lever + h_b + 0.032) / 2:.6g}"/>
+{pad}</body>"""
+
+
+def _drive_xml(cfg: SimConfig) -> tuple[str, str]:
+    """The nested stage bodies (x, y, z, rz) around the gripper, and their servos."""
+    d = cfg.drive
     # moving masses per axis (each stage and the gripper weigh carriage_mass)
     masses = [d.carriage_mass * (len(_STAGES) + 1 - i) for i in range(len(_STAGES))]
-    inertia_rz = 0.5 * d.carriage_mass * (r_b + 0.01) ** 2 * 2
+    inertia_rz = 0.5 * d.carriage_mass * (cfg.geometry.bearing_radius + 0.01) ** 2 * 2
     kps = (d.kp_xy, d.kp_xy, d.kp_z, d.kp_rz)
     limits = (d.force_xy, d.force_xy, d.force_z, d.torque_rz)
     kvs = [
@@ -107,32 +138,21 @@ def scene_xml(cfg: SimConfig) -> str:
             f'{pad}  <joint name="{JOINTS[i]}" type="{kind}" axis="{axis}" armature="0.001"/>'
         )
         bodies_close.insert(0, f"{pad}</body>")
-    pad = indent * (len(_STAGES) + 2)
-    lever = g.sensor_to_tip
-    finger_x = r_b + 0.005
-    gripper = f"""{pad}<body name="gripper" gravcomp="1">
-{pad}  <inertial pos="0 0 {lever / 2:.6g}" mass="{d.carriage_mass}"
-{pad}    diaginertia="{inertia_rz:.6g} {inertia_rz:.6g} {inertia_rz:.6g}"/>
-{pad}  <site name="ft" pos="0 0 {lever:.6g}" quat="0 1 0 0" size="0.006"/>
-{pad}  <site name="tcp" pos="0 0 0" size="0.002" rgba="1 0 0 1"/>
-{pad}  <geom name="bearing" type="cylinder" size="{r_b:.6g} {h_b / 2:.6g}"
-{pad}    pos="0 0 {h_b / 2:.6g}" contype="1" conaffinity="0" condim="3"
-{pad}    friction="{g.friction} 0.005 0.0001" rgba="0.78 0.8 0.85 1" mass="0"/>
-{pad}  <geom type="cylinder" class="visual" size="{r_b * 0.45:.6g} {h_b / 2 + 0.0002:.6g}"
-{pad}    pos="0 0 {h_b / 2:.6g}" rgba="0.25 0.25 0.28 1"/>
-{pad}  <geom type="box" class="visual" size="0.004 0.012 0.02"
-{pad}    pos="{finger_x:.6g} 0 {h_b + 0.012:.6g}"/>
-{pad}  <geom type="box" class="visual" size="0.004 0.012 0.02"
-{pad}    pos="{-finger_x:.6g} 0 {h_b + 0.012:.6g}"/>
-{pad}  <geom type="box" class="visual" rgba="0.2 0.22 0.25 1"
-{pad}    size="{finger_x + 0.01:.6g} 0.03 {(lever - h_b - 0.032) / 2:.6g}"
-{pad}    pos="0 0 {(lever + h_b + 0.032) / 2:.6g}"/>
-{pad}</body>"""
+    gripper = _gripper_xml(cfg, indent * (len(_STAGES) + 2), inertia_rz)
     actuators = "\n".join(
         f'    <position name="a_{j}" joint="{j}" kp="{kp:.9g}" kv="{kv:.9g}" '
         f'forcelimited="true" forcerange="{-lim:.6g} {lim:.6g}" ctrllimited="false"/>'
         for j, kp, kv, lim in zip(JOINTS, kps, kvs, limits, strict=True)
     )
+    return "\n".join([*bodies_open, gripper, *bodies_close]), actuators
+
+
+def scene_xml(cfg: SimConfig) -> str:
+    """The MJCF text of the scene (no file: the model is compiled from this string)."""
+    g = cfg.geometry
+    half = g.plate_size / 2.0
+    meshes, ring, fills = _plate_xml(cfg)
+    drive, actuators = _drive_xml(cfg)
     return f"""<mujoco model="bearing_twist_insert">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{cfg.timestep:.9g}" integrator="implicitfast" gravity="0 0 -9.81"/>
@@ -171,9 +191,7 @@ def scene_xml(cfg: SimConfig) -> str:
 {ring}
 {fills}
     </body>
-{chr(10).join(bodies_open)}
-{gripper}
-{chr(10).join(bodies_close)}
+{drive}
   </worldbody>
   <actuator>
 {actuators}

@@ -5,18 +5,27 @@ the reactive policy) and OUT/Twist-Reactive-Verification/ (`sim.collect.reactive
 episodes: attempts until the first success), one CSV per attempt as in the public
 dataset (folder names from `data.experiments`), plus the manifest OUT/collect.json
 (configuration, seeds, one row per attempt with its file, offset and outcome, and a
-summary: failure rate, MTS, MTF, makespans). `--policy preemptive --model M` runs the
-episodes under the preemptive policy with that detector instead; they go to
-Twist-Preemptive-Verification/ with the detector-output column. Training attempts are
-always reactive (a preempted training attempt would have no outcome to learn). Each
-attempt draws lateral pose noise N(0, sim.lateral_sd) from (seed, experiment, unit,
-attempt); `preempt validate OUT/...` accepts the files.
+summary: failure rate, MTS, MTF, makespans); --summary also writes that summary as a
+metrics JSON. `--policy preemptive --model M` runs the episodes under the preemptive
+policy with that detector instead; they go to Twist-Preemptive-Verification/ with the
+detector-output column. Training attempts are always reactive (a preempted training
+attempt would have no outcome to learn). Each attempt draws lateral pose noise
+N(0, sim.lateral_sd) from (seed, experiment, unit, attempt); `preempt validate OUT/...`
+accepts the files.
 
 Parallel: `--workers W` (default `sim.collect.workers`) runs units on W processes with
 identical results. Clusters: `--shard K --shards N --shard-out FILE` runs every N-th unit
-from K into a Parquet shard (what `python -m preempt.sim.collect_app -m shard=0,1,2,3`
-does through a Hydra launcher); `--merge FILE... --out OUT` writes the dataset from
-shards, identical to a one-process run.
+from K into a Parquet shard; `--merge FILE... --out OUT` writes the dataset from shards,
+identical to a one-process run. The same shards as a Hydra multirun, one job per shard
+through any Hydra launcher (each job composes conf/ as DVC does, overrides included):
+
+    python -m preempt.stages.collect -m +shard=0,1,2,3 +shards=4 +shard_dir=data/sim/shards
+    python -m preempt.stages.collect -m hydra/launcher=joblib_local +shard=0,1 +shards=2 \\
+        +shard_dir=data/sim/shards
+    preempt collect --params params.yaml --merge data/sim/shards/*.parquet --out data/sim/raw
+
+Example:
+  preempt collect --params params.yaml --out data/sim/raw --summary metrics/sim/collect.json
 """
 
 from __future__ import annotations
@@ -24,21 +33,31 @@ from __future__ import annotations
 import argparse
 import logging
 import math
+from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
-from preempt import io
+import hydra
+from hydra.utils import to_absolute_path
+from omegaconf import DictConfig, OmegaConf
 
-if TYPE_CHECKING:
-    from preempt.sim.config import SimConfig
+from preempt import config, io, schema
+from preempt import log as plog
+from preempt.detect.scorer import load_scorer
+from preempt.sim import collect
+from preempt.sim.config import SimConfig
+from preempt.sim.detector import DetectorFactory
 
 log = logging.getLogger(__name__)
 
+#: the Hydra multirun's own keys (`+shard=K +shards=N +shard_dir=DIR`), all required
+SHARD_KEYS = ("shard", "shards", "shard_dir")
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--out", type=Path, default=None, help="folder for the CSV folders")
+    parser.add_argument("--params", type=Path, required=True, help="params.yaml")
     parser.add_argument(
-        "--params", type=Path, default=None, help="params.yaml (default: the project's)"
+        "--out", type=Path, default=None, help="folder for the CSV folders (all but --shard)"
     )
     parser.add_argument("--attempts", type=int, default=None, help="override training attempts")
     parser.add_argument(
@@ -69,30 +88,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
-def settings(params: dict[str, Any], args: argparse.Namespace) -> tuple[Any, int, dict[str, Any]]:
+def settings(
+    params: dict[str, Any], args: argparse.Namespace
+) -> tuple[SimConfig, int, dict[str, Any]]:
     """(SimConfig, base seed, plan {experiment: (count, policy, episode?)}) from params + args."""
-    from dataclasses import replace
-
-    from preempt.sim.config import SimConfig
-
-    if "sim" not in params:
-        raise SystemExit("params.yaml has no `sim` section: run `preempt compose-params`")
     cfg = SimConfig.from_mapping(params["sim"])
     if args.noise_mm is not None:
         cfg = replace(cfg, lateral_sd=args.noise_mm * 1e-3)
-    col = cfg.collect
-    seed = col.seed if args.seed is None else args.seed
-    n_train = col.training_attempts if args.attempts is None else args.attempts
-    policy = args.policy
-    if policy == "preemptive" and args.model is None:
-        raise SystemExit("--policy preemptive needs --model (a trained detector)")
-    default = col.reactive_episodes if policy == "reactive" else cfg.closed_loop.preemptive_episodes
-    n_episodes = default if args.episodes is None else args.episodes
-    plan: dict[str, Any] = {}
-    if n_train > 0:
-        plan["training"] = (n_train, "reactive", False)
-    if n_episodes > 0:
-        plan[policy] = (n_episodes, policy, True)  # experiment key = its policy
+    seed = cfg.collect.seed if args.seed is None else args.seed
+    plan = collect.collection_plan(cfg, args.attempts, args.episodes, args.policy)
     return cfg, int(seed), plan
 
 
@@ -126,16 +130,12 @@ def argument_problem(args: argparse.Namespace) -> str | None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from preempt import config
-
-    params = config.load_params(args.params) if args.params else config.load_params()
+    params = config.load_params(args.params)
     problem = argument_problem(args)
     if problem is None:
         cfg, seed, plan = settings(params, args)
         workers = cfg.collect.workers if args.workers is None else args.workers
-        if workers < 1:
-            problem = f"sim.collect.workers must be >= 1, got {workers}"
-        elif not plan and args.merge is None:
+        if not plan and args.merge is None:
             problem = "nothing to simulate: --attempts and --episodes are both 0"
     if problem is not None:
         log.error("collect: %s", problem)
@@ -144,6 +144,16 @@ def run(args: argparse.Namespace) -> int:
     io.check_output_files(args.summary, args.shard_out)
     with io.output_dirs(out, force=args.force):  # refused before, not after, the simulation
         return _collect(args, params, cfg, seed, plan, workers)
+
+
+def _detector(model: Path | None, params: dict[str, Any]) -> DetectorFactory | None:
+    """The episodes' classifier: None (never decides), or the detector of `model`."""
+    if model is None:
+        return None
+    # a bad model file is refused here, once (ModelFileError, a UserError): a pool
+    # worker failing to load it in its initializer would be restarted without end
+    load_scorer(model)
+    return DetectorFactory.from_params(model, params)
 
 
 def _collect(
@@ -155,39 +165,19 @@ def _collect(
     workers: int,
 ) -> int:
     """Simulate (or merge shards), then write the shard file or the dataset folder."""
-    from preempt.sim.collect import (
-        dataset_folders,
-        load_shards,
-        plan_units,
-        run_units,
-        save_shard,
-        write_collection,
-    )
-
-    folders = dataset_folders(params)
-    factory = None
-    if args.model is not None:
-        from preempt.detect.scorer import load_scorer
-        from preempt.sim.closed_loop import DetectorFactory
-
-        # a bad model file is refused here, once (ModelFileError, a UserError): a pool
-        # worker failing to load it in its initializer would be restarted without end
-        load_scorer(args.model)
-        factory = DetectorFactory.from_params(args.model, params)
+    folders = collect.dataset_folders(params)
+    factory = _detector(args.model, params)
+    progress = not args.no_progress
+    if args.shard is not None:
+        shard = (args.shard, args.shards)
+        collect.collect_shard(cfg, plan, seed, shard, args.shard_out, workers, factory, progress)
+        return 0
     if args.merge is not None:
-        results = load_shards(args.merge)
+        results = collect.load_shards(args.merge)
     else:
-        units = plan_units(plan)
-        if args.shard is not None:
-            units = units[args.shard :: args.shards]
-        results = run_units(cfg, units, seed, workers, factory, progress=not args.no_progress)
-        if args.shard is not None:
-            save_shard(results, args.shard_out)
-            log.info(
-                "shard %d/%d: %d units -> %s", args.shard, args.shards, len(units), args.shard_out
-            )
-            return 0
-    summary = write_collection(
+        units = collect.plan_units(plan)
+        results = collect.run_units(cfg, units, seed, workers, factory, progress=progress)
+    summary = collect.write_collection(
         args.out, results, folders, seed=seed, cfg=cfg, plan=plan, merged_shards=args.merge
     )
     if args.summary is not None:
@@ -195,3 +185,39 @@ def _collect(
     for key, entry in summary.items():
         log.info("collect %s: %s", key, entry)
     return 0
+
+
+# --- the Hydra multirun: one job per shard ---------------------------------------------
+def shard_path(shard_dir: Path, shard: int, shards: int) -> Path:
+    """Where shard K of N goes (zero-padded: a glob lists them in order)."""
+    return Path(shard_dir) / f"shard-{shard:03d}-of-{shards:03d}.parquet"
+
+
+def run_shard(params: dict[str, Any], shard: int, shards: int, shard_dir: Path) -> Path:
+    """Run shard `shard` of `shards` of the collection `params` describes; return its file.
+
+    A unit's seed depends only on (sim.collect.seed, experiment, unit index), so the
+    merge of all shards is identical, byte for byte, to a one-process `preempt collect`.
+    """
+    cfg = SimConfig.from_mapping(params["sim"])
+    path = shard_path(shard_dir, shard, shards)
+    plan = collect.collection_plan(cfg)
+    collect.collect_shard(cfg, plan, cfg.collect.seed, (shard, shards), path, cfg.collect.workers)
+    return path
+
+
+@hydra.main(config_path="../../../conf", config_name="config", version_base=None)
+def shards_main(cfg: DictConfig) -> None:
+    """One Hydra job: compose conf/ (+ overrides), run shard `+shard` of `+shards`."""
+    plog.setup()
+    params: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
+    missing = [key for key in SHARD_KEYS if key not in params]
+    if missing:
+        raise SystemExit(f"collect: give +{missing[0]}= (+shard=K +shards=N +shard_dir=DIR)")
+    shard, shards, shard_dir = (params.pop(key) for key in SHARD_KEYS)
+    schema.validate(params, "conf/")
+    run_shard(params, int(shard), int(shards), Path(to_absolute_path(str(shard_dir))))
+
+
+if __name__ == "__main__":
+    shards_main()
