@@ -30,6 +30,7 @@ from preempt.columns import OUTCOMES as CELLS
 from preempt.data.episodes import attempt_durations
 from preempt.data.store import Store
 from preempt.detect.rule import NEG, NONE, POS
+from preempt.makespan.measured import Eq1Args, eq1_args
 
 
 def sample_times(
@@ -147,6 +148,16 @@ class Confusion:
             frame["code"].to_numpy(),
             frame["decision_time_s"].to_numpy(),
             frame["duration_s"].to_numpy(),
+        )
+
+    def eq1_args(self, mtn_if_no_neg_s: float) -> Eq1Args | None:
+        """Eq. 1's arguments at this matrix (`preempt.makespan.measured.eq1_args`, where
+        `mtn_if_no_neg_s` is documented); None without a success or a failure (no MTS or
+        MTF, so no makespan to predict)."""
+        if self.mts_s is None or self.mtf_s is None:
+            return None
+        return eq1_args(
+            self.rates, self.mts_s, self.mtf_s, self.mtn_s, mtn_if_no_neg_s=mtn_if_no_neg_s
         )
 
     def as_dict(self) -> dict[str, Any]:
