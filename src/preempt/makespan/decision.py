@@ -13,10 +13,15 @@ Posterior draws of the reactive and the preemptive makespan give P(preemption is
 faster), the expected saving and its credible interval. Switch only when that probability
 exceeds `level`. `online_decisions` does the same after every attempt as they arrive and
 marks where the recommendation flips; it is vectorised over attempts and draws at once.
+
+`decide` draws in batches of `DRAW_CHUNK` from one generator (a run of up to that many
+draws is one batch: the random stream of an unbatched run) and keeps only the saving of
+each draw, for its quantiles: memory is bounded by `MAX_DRAWS`.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -27,9 +32,16 @@ import numpy.typing as npt
 from preempt.columns import FAILURE_OUTCOMES, OUTCOMES, SUCCESS_OUTCOMES
 from preempt.makespan import formulas
 from preempt.makespan.params import (
+    MAX_DRAWS,
+    MAX_PRIOR_ALPHA,
     MakespanInputError,
+    check_count,
     check_time,
+    sci,
 )
+
+#: Posterior draws per batch (about 1 kB each while a batch is drawn).
+DRAW_CHUNK = 200_000
 
 
 @dataclass(frozen=True)
@@ -41,8 +53,7 @@ class TimeSummary:
 
     def __post_init__(self) -> None:
         check_time("mean_s", self.mean_s)
-        if isinstance(self.n, bool) or not isinstance(self.n, int) or self.n < 1:
-            raise MakespanInputError(f"n = {self.n!r}: must be an integer >= 1")
+        check_count("n", self.n, low=1)
 
 
 @dataclass(frozen=True)
@@ -83,17 +94,26 @@ class Observations:
             "mtf_s": sum(counts.get(o, 0) for o in FAILURE_OUTCOMES),
             "mtn_s": counts.get("tn", 0) + counts.get("fn", 0),
         }
+        unknown = sorted(str(k) for k in times if k not in defaults_n)
+        if unknown:
+            raise MakespanInputError(
+                f"{source}: times: unknown keys {unknown}; expected {list(defaults_n)}"
+            )
         summaries: dict[str, TimeSummary] = {}
         for key, n_default in defaults_n.items():
             if key not in times:
                 raise MakespanInputError(f"{source}: times.{key} missing")
             value = times[key]
+            if isinstance(value, Mapping) and ("mean" not in value or set(value) - {"mean", "n"}):
+                raise MakespanInputError(
+                    f"{source}: times.{key} = {dict(value)!r}: expected a mean or {{mean, n}}"
+                )
             try:
                 if isinstance(value, Mapping):
                     summaries[key] = TimeSummary(value["mean"], value.get("n", n_default))
                 else:
                     summaries[key] = TimeSummary(value, n_default)
-            except (MakespanInputError, KeyError, TypeError) as err:
+            except MakespanInputError as err:
                 raise MakespanInputError(f"{source}: times.{key}: {err}") from err
         try:
             return cls(counts, summaries["mts_s"], summaries["mtf_s"], summaries["mtn_s"])
@@ -106,9 +126,7 @@ def _check_counts(counts: Mapping[str, Any]) -> None:
     if unknown:
         raise MakespanInputError(f"counts: unknown outcomes {unknown}; expected {OUTCOMES}")
     for o in OUTCOMES:
-        c = counts.get(o, 0)
-        if isinstance(c, bool) or not isinstance(c, int) or c < 0:
-            raise MakespanInputError(f"counts.{o} = {c!r}: must be an integer >= 0")
+        check_count(f"counts.{o}", counts.get(o, 0))
     if sum(counts.get(o, 0) for o in OUTCOMES) == 0:
         raise MakespanInputError("counts: no attempts observed")
 
@@ -161,14 +179,43 @@ def _savings(probs: np.ndarray, mts: np.ndarray, mtf: np.ndarray, mtn: np.ndarra
     return reactive, preemptive
 
 
-def _check_common(draws: int, level: float, credible_mass: float, prior_alpha: float) -> None:
-    if isinstance(draws, bool) or not isinstance(draws, int) or draws < 100:
-        raise MakespanInputError(f"draws = {draws!r}: must be an integer >= 100")
+def _check_common(
+    draws: int,
+    level: float,
+    credible_mass: float,
+    prior_alpha: float,
+    time_prior: tuple[float, float],
+    step_s: float,
+) -> None:
+    if isinstance(draws, bool) or not isinstance(draws, int) or not 100 <= draws <= MAX_DRAWS:
+        raise MakespanInputError(
+            f"draws = {draws!r}: must be an integer >= 100 (and <= {sci(MAX_DRAWS)})"
+        )
     for name, v in (("level", level), ("credible_mass", credible_mass)):
         if not 0 < v < 1:
             raise MakespanInputError(f"{name} = {v!r}: must be in (0, 1)")
-    if not prior_alpha > 0:
-        raise MakespanInputError(f"prior_alpha = {prior_alpha!r}: must be > 0")
+    if not (math.isfinite(prior_alpha) and 0 < prior_alpha <= MAX_PRIOR_ALPHA):
+        raise MakespanInputError(
+            f"prior_alpha = {prior_alpha!r}: must be a number > 0 (and <= {sci(MAX_PRIOR_ALPHA)})"
+        )
+    shape0, rate0 = time_prior
+    if not (math.isfinite(shape0) and shape0 >= 0):
+        raise MakespanInputError(f"time_prior_shape = {shape0!r}: must be a finite number >= 0")
+    check_time("time_prior_rate_s", rate0, allow_zero=True)
+    check_time("step_s", step_s, allow_zero=True)
+
+
+def _batches(draws: int) -> list[int]:
+    """`draws` as batches of `DRAW_CHUNK` (the last one smaller)."""
+    full, rest = divmod(draws, DRAW_CHUNK)
+    return [DRAW_CHUNK] * full + ([rest] if rest else [])
+
+
+def _pooled_mean(means: list[float], sizes: list[int]) -> float:
+    """The mean over batches; one batch's mean unchanged (bit for bit)."""
+    if len(means) == 1:
+        return means[0]
+    return math.fsum(m * n for m, n in zip(means, sizes, strict=True)) / sum(sizes)
 
 
 def decide(
@@ -184,15 +231,29 @@ def decide(
     step_s: float = formulas.PAPER_STEP_S,
 ) -> Decision:
     """Posterior probability that preemption is faster, and the expected saving."""
-    _check_common(draws, level, credible_mass, prior_alpha)
+    time_prior = (time_prior_shape, time_prior_rate_s)
+    _check_common(draws, level, credible_mass, prior_alpha, time_prior, step_s)
     rng = np.random.default_rng(seed)
-    probs = _dirichlet(rng, obs.count_vector() + prior_alpha, draws)
-    mts, mtf, mtn = (
-        _posterior_means(rng, t.n, t.mean_s * t.n, draws, time_prior_shape, time_prior_rate_s)
-        for t in (obs.mts, obs.mtf, obs.mtn)
-    )
-    reactive, preemptive = _savings(probs, mts, mtf, mtn, step_s)
-    saving = reactive - preemptive
+    sizes = _batches(draws)
+    savings, reactive_means, preemptive_means = [], [], []
+    for size in sizes:
+        probs = _dirichlet(rng, obs.count_vector() + prior_alpha, size)
+        mts, mtf, mtn = (
+            _posterior_means(rng, t.n, t.mean_s * t.n, size, *time_prior)
+            for t in (obs.mts, obs.mtf, obs.mtn)
+        )
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            reactive, preemptive = _savings(probs, mts, mtf, mtn, step_s)
+            savings.append(reactive - preemptive)
+        reactive_means.append(float(reactive.mean()))
+        preemptive_means.append(float(preemptive.mean()))
+    saving = savings[0] if len(savings) == 1 else np.concatenate(savings)
+    if not np.all(np.isfinite(saving)):
+        raise MakespanInputError(
+            "some posterior draws leave no chance of success, so their makespan is infinite: "
+            f"prior_alpha = {prior_alpha:g} is too small for these counts (or the counts "
+            "hold no success at all)"
+        )
     tail = (1.0 - credible_mass) / 2.0
     lo, hi = np.quantile(saving, [tail, 1.0 - tail])
     p_faster = float(np.mean(saving > 0))
@@ -201,8 +262,8 @@ def decide(
         expected_saving_s=float(saving.mean()),
         saving_interval_s=(float(lo), float(hi)),
         credible_mass=credible_mass,
-        reactive_mean_s=float(reactive.mean()),
-        preemptive_mean_s=float(preemptive.mean()),
+        reactive_mean_s=_pooled_mean(reactive_means, sizes),
+        preemptive_mean_s=_pooled_mean(preemptive_means, sizes),
         level=level,
         draws=draws,
         recommend_preemption=p_faster > level,
@@ -262,7 +323,9 @@ def online_decisions(
     or ignored otherwise). Where `negative_s` is None the MTN posterior cannot be formed
     and an error is raised if any TN or FN occurs.
     """
-    _check_common(draws, level, credible_mass, prior_alpha)
+    _check_common(
+        draws, level, credible_mass, prior_alpha, (time_prior_shape, time_prior_rate_s), step_s
+    )
     codes = [str(o).lower() for o in outcomes]
     bad = sorted({o for o in codes if o not in OUTCOMES})
     if bad:

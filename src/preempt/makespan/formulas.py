@@ -20,7 +20,12 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from preempt.makespan.params import MakespanInputError, PreemptiveParams, ReactiveParams
+from preempt.makespan.params import (
+    MakespanInputError,
+    PreemptiveParams,
+    ReactiveParams,
+    check_time,
+)
 
 ArrayLike = npt.ArrayLike
 #: The paper's discrete time step: "1" in the numerators of Eq. 1 and Eq. 9 (seconds).
@@ -98,6 +103,7 @@ def preemptive_array(
 
 def reactive_makespan(p: ReactiveParams, step_s: float = PAPER_STEP_S) -> float:
     """Expected reactive makespan in seconds (`step_s=0`: continuous time)."""
+    check_time("step_s", step_s, allow_zero=True)
     return float(reactive_array(p.p_success, p.mts_s, p.mtf_s, step_s))
 
 
@@ -108,6 +114,7 @@ def preemptive_makespan(
 
     `apply_validity=False`: Eq. 1's own chain, ignoring the validity conditions.
     """
+    check_time("step_s", step_s, allow_zero=True)
     if (p.mtn_s < p.mts_s or not apply_validity) and p.p_tp + p.p_ncs <= 0:
         raise MakespanInputError(
             "p_tp + p_ncs = 0 with MTN < MTS: every success is aborted (FN) and no "

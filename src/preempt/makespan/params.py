@@ -17,6 +17,16 @@ from preempt.columns import OUTCOMES
 
 #: Probabilities must sum to 1 within this tolerance (inputs are often rounded counts).
 DIST_TOL = 1e-6
+#: The longest mean time accepted, in seconds (about 31,700 years): beyond it sums of
+#: times and their squares (Monte Carlo variances) could leave the range of a float.
+MAX_TIME_S = 1e12
+#: The largest outcome count or sample size accepted (below 2**53: exact as a float).
+MAX_COUNT = 10**15
+#: The most posterior draws of a decision (8 bytes each are kept for the quantiles).
+MAX_DRAWS = 10_000_000
+#: The largest Dirichlet prior pseudo-count per outcome (beyond it the prior is the answer,
+#: and gamma draws of that shape sum past the float range).
+MAX_PRIOR_ALPHA = 1e6
 
 
 class MakespanInputError(ValueError):
@@ -24,14 +34,35 @@ class MakespanInputError(ValueError):
 
 
 def check_time(name: str, value: Any, *, allow_zero: bool = False) -> float:
-    """A finite positive number of seconds (or >= 0 with `allow_zero`)."""
+    """A finite positive number of seconds up to `MAX_TIME_S` (or >= 0 with `allow_zero`)."""
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise MakespanInputError(f"{name} = {value!r}: must be a number of seconds")
     v = float(value)
-    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero):
-        bound = ">= 0" if allow_zero else "> 0"
-        raise MakespanInputError(f"{name} = {value!r}: must be a finite time {bound} seconds")
+    if not math.isfinite(v) or v < 0 or (v == 0 and not allow_zero) or v > MAX_TIME_S:
+        low = "[0" if allow_zero else "(0"
+        raise MakespanInputError(
+            f"{name} = {value!r}: must be a finite time in {low}, {sci(MAX_TIME_S)}] seconds"
+        )
     return v
+
+
+def check_count(name: str, value: Any, *, low: int = 0) -> int:
+    """An integer in [low, MAX_COUNT] (a count of attempts or a sample size)."""
+    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= MAX_COUNT:
+        raise MakespanInputError(
+            f"{name} = {value!r}: must be an integer >= {low} (and <= {sci(MAX_COUNT)})"
+        )
+    return value
+
+
+def sci(x: float) -> str:
+    """A limit for a message: 1e12 (not 1e+12), 0.5, or the exact digits of an integer that
+    a short form would round."""
+    text = f"{x:g}"
+    if "e" in text:
+        mantissa, exponent = text.split("e")
+        text = f"{mantissa}e{int(exponent)}"
+    return str(x) if isinstance(x, int) and float(text) != x else text
 
 
 def check_distribution(probs: Mapping[str, Any], tol: float = DIST_TOL) -> dict[str, float]:

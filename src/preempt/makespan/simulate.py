@@ -9,6 +9,11 @@ per outcome type, resampled with replacement from measured attempts.
 
 Each visit of Run may cost `step_s` (the paper's discrete-time step; 0 for the
 continuous-time process), so the simulated mean estimates `formulas.*_array(step_s=...)`.
+
+Episodes are drawn in batches of at most `EPISODE_CHUNK` from one generator, and only
+their count, mean and variance are kept, so memory does not grow with the number of
+episodes. A run of up to `EPISODE_CHUNK` episodes is one batch: the same random stream
+and the same numbers as an unbatched simulation.
 """
 
 from __future__ import annotations
@@ -26,7 +31,14 @@ from preempt.makespan.params import (
     ReactiveParams,
     check_distribution,
     check_time,
+    sci,
 )
+
+#: Episodes per batch (about 100 bytes each while a batch is drawn).
+EPISODE_CHUNK = 1_000_000
+#: Below this P(an attempt ends the episode), episodes of more than 1e15 attempts: numpy's
+#: geometric draw saturates near 2**63, so they are refused rather than simulated wrongly.
+MIN_P_END = 1e-15
 
 
 @dataclass(frozen=True)
@@ -115,7 +127,69 @@ def simulate_outcomes(
     p_term = math.fsum(t.prob for t in terminal)
     if p_term <= 0:
         raise MakespanInputError("no outcome ends the episode: the makespan is infinite")
+    if p_term < MIN_P_END:
+        raise MakespanInputError(
+            f"P(an attempt ends the episode) = {p_term:g} < {sci(MIN_P_END)}: episodes of "
+            f"more than {sci(1 / MIN_P_END)} attempts cannot be simulated (the closed forms "
+            "still hold)"
+        )
     rng = np.random.default_rng(seed)
+    batches, kept = [], []
+    for size in _batch_sizes(episodes):
+        total, k = _simulate_batch(rng, terminal, other, p_term, size, step_s)
+        sd = float(total.std(ddof=1))
+        batches.append((size, float(total.mean()), sd, float(k.mean())))
+        if keep_makespans:
+            kept.append(total)
+    mean, sd, attempts = _pooled(batches)
+    if not (math.isfinite(mean) and math.isfinite(sd)):
+        raise MakespanInputError(
+            "the simulated makespans overflow double precision (times too long or episodes "
+            "too many attempts long)"
+        )
+    return SimulationResult(
+        mean_s=mean,
+        se_s=sd / math.sqrt(episodes),
+        episodes=episodes,
+        mean_attempts=attempts + 1.0,
+        makespans_s=np.concatenate(kept) if keep_makespans else None,
+    )
+
+
+def _batch_sizes(episodes: int) -> list[int]:
+    """`episodes` split into near-equal batches of at most `EPISODE_CHUNK` (each >= 2)."""
+    n = -(-episodes // EPISODE_CHUNK)
+    base, extra = divmod(episodes, n)
+    return [base + 1] * extra + [base] * (n - extra)
+
+
+def _pooled(batches: list[tuple[int, float, float, float]]) -> tuple[float, float, float]:
+    """Mean, sample SD and mean non-terminal attempts over batches of (n, mean, sd, attempts).
+
+    One batch is returned as it is (so small runs match an unbatched one bit for bit);
+    several are pooled exactly: the total sum of squares is the within-batch sums plus
+    n_b (mean_b - mean)^2 (Chan et al.).
+    """
+    if len(batches) == 1:
+        _, mean, sd, attempts = batches[0]
+        return mean, sd, attempts
+    n = np.array([b[0] for b in batches], dtype=float)
+    means, sds, att = (np.array([b[i] for b in batches]) for i in (1, 2, 3))
+    total = n.sum()
+    mean = float(n @ means / total)
+    m2 = float(((n - 1.0) * sds**2).sum() + (n * (means - mean) ** 2).sum())
+    return mean, math.sqrt(m2 / (total - 1.0)), float(n @ att / total)
+
+
+def _simulate_batch(
+    rng: np.random.Generator,
+    terminal: list[OutcomeType],
+    other: list[OutcomeType],
+    p_term: float,
+    episodes: int,
+    step_s: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Makespans of `episodes` episodes and their non-terminal attempt counts."""
     # Non-terminal attempts per episode: geometric number of trials minus the last one.
     k = rng.geometric(min(p_term, 1.0), size=episodes) - 1
     total = np.zeros(episodes)
@@ -147,13 +221,7 @@ def simulate_outcomes(
         else:
             total[mask] += t.samples[rng.integers(0, t.samples.size, size=n)]
     total += step_s * (k + 1)
-    return SimulationResult(
-        mean_s=float(total.mean()),
-        se_s=float(total.std(ddof=1) / math.sqrt(episodes)),
-        episodes=episodes,
-        mean_attempts=float(k.mean() + 1.0),
-        makespans_s=total if keep_makespans else None,
-    )
+    return total, k
 
 
 def reactive_types(
