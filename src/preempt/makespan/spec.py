@@ -24,19 +24,28 @@ from __future__ import annotations
 
 import enum
 import math
+from collections import Counter
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 from typing import Any
 
 import sympy as sp
 
-from preempt.makespan.params import MakespanInputError
+from preempt.makespan.params import MAX_TIME_S, MakespanInputError, sci
 
 #: A probability or a time: a plain number or a sympy expression.
 Value = float | sp.Expr
 
 #: Tolerance for "probabilities leaving a state sum to 1".
 SUM_TOL = 1e-9
+#: The largest retry graph `spec_from_mapping` reads (the sparse solver handles this in
+#: seconds; reading the file is what grows).
+MAX_STATES = 100_000
+MAX_EDGES = 1_000_000
+#: The keys of a spec file, of a state and of an edge (others are typos: refused).
+SPEC_KEYS = ("name", "description", "start", "states", "edges")
+STATE_KEYS = ("name", "dwell_s", "absorbing", "label")
+EDGE_KEYS = ("src", "dst", "prob", "kind")
 
 
 class EdgeKind(enum.StrEnum):
@@ -78,13 +87,21 @@ class ChainSpec:
     start: str = "Run"
     description: str = ""
     _index: dict[str, int] = field(init=False, repr=False, compare=False, hash=False)
+    _out: dict[str, tuple[Edge, ...]] = field(init=False, repr=False, compare=False, hash=False)
+    _transient: tuple[State, ...] = field(init=False, repr=False, compare=False, hash=False)
 
     def __post_init__(self) -> None:
         names = [s.name for s in self.states]
         if len(set(names)) != len(names):
-            raise MakespanInputError(f"chain {self.name!r}: duplicate state names in {names}")
+            twice = sorted(n for n, k in Counter(names).items() if k > 1)
+            raise MakespanInputError(f"chain {self.name!r}: duplicate state names {twice}")
         index = {n: i for i, n in enumerate(names)}
         object.__setattr__(self, "_index", index)
+        out: dict[str, list[Edge]] = {}
+        for e in self.edges:
+            out.setdefault(e.src, []).append(e)
+        object.__setattr__(self, "_out", {k: tuple(v) for k, v in out.items()})
+        object.__setattr__(self, "_transient", tuple(s for s in self.states if not s.absorbing))
         if self.start not in index:
             raise MakespanInputError(f"chain {self.name!r}: start state {self.start!r} unknown")
         if self.state(self.start).absorbing:
@@ -113,14 +130,14 @@ class ChainSpec:
 
     @property
     def transient(self) -> tuple[State, ...]:
-        return tuple(s for s in self.states if not s.absorbing)
+        return self._transient
 
     @property
     def absorbing(self) -> tuple[State, ...]:
         return tuple(s for s in self.states if s.absorbing)
 
     def out_edges(self, name: str) -> tuple[Edge, ...]:
-        return tuple(e for e in self.edges if e.src == name)
+        return self._out.get(name, ())
 
     @property
     def is_numeric(self) -> bool:
@@ -163,10 +180,10 @@ class ChainSpec:
         """Raise `MakespanInputError` unless this is a valid numeric chain."""
         for s in self.states:
             d = _as_float(s.dwell)
-            if d is None or not math.isfinite(d) or d < 0:
+            if d is None or not math.isfinite(d) or d < 0 or d > MAX_TIME_S:
                 raise MakespanInputError(
                     f"chain {self.name!r}: state {s.name!r} dwell time {s.dwell!r} must be a "
-                    "finite number of seconds >= 0"
+                    f"finite number of seconds in [0, {sci(MAX_TIME_S)}]"
                 )
         for s in self.transient:
             probs = [_as_float(e.prob) for e in self.out_edges(s.name)]
@@ -207,42 +224,92 @@ def spec_from_mapping(raw: Any, source: str = "spec") -> ChainSpec:
       - {src: Try, dst: Done, prob: 0.7, kind: success}
       - {src: Try, dst: Run, prob: 0.3, kind: failure}
     ```
+
+    Every value is checked where it is read, and the error names it (`FILE: edges[2].prob
+    = ...`): `absorbing` must be a boolean (the string "false" is refused, not read as
+    true), numbers must be numbers, and unknown keys are refused as the typos they are.
     """
-    if not isinstance(raw, Mapping):
-        raise MakespanInputError(f"{source}: expected a mapping with 'states' and 'edges'")
+    where = _keys(raw, SPEC_KEYS, source, "the spec")
+    states_raw = _items(raw, "states", MAX_STATES, where)
+    edges_raw = _items(raw, "edges", MAX_EDGES, where)
+    states = tuple(_state(s, f"{where}: states[{i}]") for i, s in enumerate(states_raw))
+    edges = tuple(_edge(e, f"{where}: edges[{i}]") for i, e in enumerate(edges_raw))
+    name = _name(raw.get("name", source), f"{where}: name")
+    start = _name(raw.get("start", "Run"), f"{where}: start")
     try:
-        states = tuple(
-            State(
-                name=str(s["name"]),
-                dwell=_number(s.get("dwell_s", 0.0), f"{source}: states[{i}].dwell_s"),
-                absorbing=bool(s.get("absorbing", False)),
-                label=str(s.get("label", "")),
-            )
-            for i, s in enumerate(raw["states"])
-        )
-        kinds = {k.value for k in EdgeKind}
-        edges = []
-        for i, e in enumerate(raw["edges"]):
-            kind = str(e.get("kind", "failure"))
-            if kind not in kinds:
-                raise MakespanInputError(
-                    f"{source}: edges[{i}].kind = {kind!r}; use one of {sorted(kinds)}"
-                )
-            prob = _number(e["prob"], f"{source}: edges[{i}].prob")
-            edges.append(Edge(str(e["src"]), str(e["dst"]), prob, EdgeKind(kind)))
-        spec = ChainSpec(
-            name=str(raw.get("name", source)),
-            states=states,
-            edges=tuple(edges),
-            start=str(raw.get("start", "Run")),
-        )
-    except (KeyError, TypeError) as err:
-        raise MakespanInputError(f"{source}: malformed spec ({err!r} missing or wrong)") from err
-    spec.check_numeric()
+        spec = ChainSpec(name, states, edges, start, str(raw.get("description", "")))
+        spec.check_numeric()
+    except MakespanInputError as err:
+        raise MakespanInputError(f"{where}: {err}" if name != where else str(err)) from err
     return spec
+
+
+def _keys(raw: Any, allowed: tuple[str, ...], where: str, what: str) -> str:
+    """`where` if `raw` is a mapping with only `allowed` keys, else a named error."""
+    if not isinstance(raw, Mapping):
+        raise MakespanInputError(f"{where}: {what} must be a mapping with keys {list(allowed)}")
+    unknown = sorted(str(k) for k in raw if k not in allowed)
+    if unknown:
+        raise MakespanInputError(f"{where}: unknown keys {unknown}; expected {list(allowed)}")
+    return where
+
+
+def _items(raw: Mapping[str, Any], key: str, limit: int, where: str) -> list[Any]:
+    value = raw.get(key)
+    if not isinstance(value, list):
+        raise MakespanInputError(f"{where}: malformed spec: '{key}' missing or not a list")
+    if len(value) > limit:
+        raise MakespanInputError(f"{where}: {len(value)} {key}; at most {limit} are supported")
+    return value
+
+
+def _state(raw: Any, where: str) -> State:
+    _keys(raw, STATE_KEYS, where, "a state")
+    if "name" not in raw:
+        raise MakespanInputError(f"{where}: 'name' missing")
+    return State(
+        name=_name(raw["name"], f"{where}.name"),
+        dwell=_number(raw.get("dwell_s", 0.0), f"{where}.dwell_s"),
+        absorbing=_flag(raw.get("absorbing", False), f"{where}.absorbing"),
+        label=str(raw.get("label", "")),
+    )
+
+
+def _edge(raw: Any, where: str) -> Edge:
+    _keys(raw, EDGE_KEYS, where, "an edge")
+    missing = [k for k in ("src", "dst", "prob") if k not in raw]
+    if missing:
+        raise MakespanInputError(f"{where}: {missing} missing")
+    kinds = [k.value for k in EdgeKind]
+    kind = raw.get("kind", EdgeKind.FAILURE.value)
+    if kind not in kinds:
+        raise MakespanInputError(f"{where}.kind = {kind!r}; use one of {sorted(kinds)}")
+    return Edge(
+        _name(raw["src"], f"{where}.src"),
+        _name(raw["dst"], f"{where}.dst"),
+        _number(raw["prob"], f"{where}.prob"),
+        EdgeKind(kind),
+    )
+
+
+def _name(v: Any, where: str) -> str:
+    """A state's name: a string (an integer is read as its digits)."""
+    if isinstance(v, bool) or not isinstance(v, str | int):
+        raise MakespanInputError(f"{where} = {v!r}: must be a name (a string)")
+    return str(v)
+
+
+def _flag(v: Any, where: str) -> bool:
+    """A YAML/JSON boolean only: `bool("false")` is True, so strings are refused."""
+    if not isinstance(v, bool):
+        raise MakespanInputError(f"{where} = {v!r}: must be true or false (unquoted)")
+    return v
 
 
 def _number(v: Any, where: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise MakespanInputError(f"{where} = {v!r}: must be a number")
-    return float(v)
+    try:
+        return float(v)
+    except OverflowError as err:  # an integer beyond the float range
+        raise MakespanInputError(f"{where} = {v!r}: must be a finite number") from err
