@@ -10,6 +10,8 @@ Subcommands:
   stage       the DVC stage: derivation check, results fragment, Fig. 6 sweep table
 
 Times are in seconds; probabilities are joint per attempt (count of X over all attempts).
+Every value is checked: a number out of its range is refused with the range (exit 2), and
+no result is printed that is not a finite number.
 """
 
 from __future__ import annotations
@@ -17,11 +19,75 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import math
 import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
+from preempt.makespan.params import (
+    MAX_DRAWS,
+    MAX_PRIOR_ALPHA,
+    MAX_TIME_S,
+    MakespanInputError,
+    sci,
+)
+
 log = logging.getLogger(__name__)
+
+#: The most Monte Carlo episodes the command runs (about a minute; memory stays flat).
+MAX_EPISODES = 100_000_000
+MAX_SEED = 2**63 - 1
+
+
+def real(
+    low: float, high: float, *, low_open: bool = False, high_open: bool = False
+) -> Callable[[str], float]:
+    """An argparse type: a finite number in the interval, else a message with the interval."""
+    interval = f"{'(' if low_open else '['}{sci(low)}, {sci(high)}{')' if high_open else ']'}"
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a number; expected one in {interval}"
+            ) from None
+        above = low < v if low_open else low <= v
+        below = v < high if high_open else v <= high
+        if not (math.isfinite(v) and above and below):
+            raise argparse.ArgumentTypeError(f"{text!r} is not a finite number in {interval}")
+        return v
+
+    return parse
+
+
+def integer(low: int, high: int, *, zero_ok: bool = False) -> Callable[[str], int]:
+    """An argparse type: an integer in [low, high] (or 0 with `zero_ok`); `1e6` is accepted."""
+    allowed = f"an integer in [{low}, {sci(high)}]" + (" or 0" if zero_ok else "")
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            try:
+                f = float(text)
+            except ValueError:
+                f = math.nan
+            if not f.is_integer():
+                raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}") from None
+            v = int(f)
+        if not (low <= v <= high or (zero_ok and v == 0)):
+            raise argparse.ArgumentTypeError(f"{text!r} is not {allowed}")
+        return v
+
+    return parse
+
+
+PROBABILITY = real(0.0, 1.0)
+TIME = real(0.0, MAX_TIME_S, low_open=True)
+STEP = real(0.0, MAX_TIME_S)
+SEED = integer(0, MAX_SEED)
 
 
 def _add_json(p: argparse.ArgumentParser) -> None:
@@ -30,21 +96,27 @@ def _add_json(p: argparse.ArgumentParser) -> None:
 
 def _add_task_times(p: argparse.ArgumentParser) -> None:
     """--mts and --mtf: the task's own timing, shared by both calculators."""
-    p.add_argument("--mts", type=float, required=True, help="mean time to success, s")
-    p.add_argument("--mtf", type=float, required=True, help="mean time to failure, s")
+    within = f"in (0, {sci(MAX_TIME_S)}]"
+    p.add_argument("--mts", type=TIME, required=True, help=f"mean time to success, s, {within}")
+    p.add_argument("--mtf", type=TIME, required=True, help=f"mean time to failure, s, {within}")
+
+
+def _add_seed_and_step(p: argparse.ArgumentParser, step_help: str) -> None:
+    p.add_argument("--seed", type=SEED, default=0, help="seed, in [0, 2^63 - 1]")
+    p.add_argument(
+        "--step-s", type=STEP, default=1.0, help=f"{step_help}, s, in [0, {sci(MAX_TIME_S)}]"
+    )
 
 
 def _add_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument(
-        "--simulate", type=int, default=0, metavar="N", help="also run N Monte Carlo episodes"
+        "--simulate",
+        type=integer(2, MAX_EPISODES, zero_ok=True),
+        default=0,
+        metavar="N",
+        help=f"also run N Monte Carlo episodes, N in [2, {sci(MAX_EPISODES)}] (0: none)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the Monte Carlo (default 0)")
-    p.add_argument(
-        "--step-s",
-        type=float,
-        default=1.0,
-        help="discrete time step per visit of Run for derived_s (the paper's 1 s)",
-    )
+    _add_seed_and_step(p, "discrete time step per visit of Run for derived_s (the paper's 1 s)")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -67,7 +139,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "failure until it succeeds.",
         formatter_class=fmt,
     )
-    r.add_argument("--p-success", type=float, required=True, help="P(attempt succeeds)")
+    r.add_argument(
+        "--p-success",
+        type=real(0.0, 1.0, low_open=True),
+        required=True,
+        help="P(attempt succeeds), in (0, 1]",
+    )
     _add_task_times(r)
     _add_sim(r)
     _add_json(r)
@@ -88,9 +165,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         ("ncs", "non-classified success"),
         ("ncf", "non-classified failure"),
     ):
-        p.add_argument(f"--p-{name}", type=float, required=True, help=f"P({what})")
+        p.add_argument(f"--p-{name}", type=PROBABILITY, required=True, help=f"P({what}), in [0, 1]")
     _add_task_times(p)
-    p.add_argument("--mtn", type=float, required=True, help="mean time to negative, s")
+    p.add_argument(
+        "--mtn",
+        type=TIME,
+        required=True,
+        help=f"mean time to negative, s, in (0, {sci(MAX_TIME_S)}]",
+    )
     _add_sim(p)
     _add_json(p)
 
@@ -113,12 +195,26 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         formatter_class=fmt,
     )
     c.add_argument("file", type=Path, help="YAML or JSON file as for `observed`")
-    c.add_argument("--level", type=float, default=0.95, help="recommend above this P(faster)")
-    c.add_argument("--credible-mass", type=float, default=0.95, help="credible interval mass")
-    c.add_argument("--prior-alpha", type=float, default=1.0, help="Dirichlet prior per outcome")
-    c.add_argument("--draws", type=int, default=20_000, help="posterior draws")
-    c.add_argument("--seed", type=int, default=0, help="seed")
-    c.add_argument("--step-s", type=float, default=1.0, help="time step per visit of Run")
+    unit = real(0.0, 1.0, low_open=True, high_open=True)
+    c.add_argument(
+        "--level", type=unit, default=0.95, help="recommend above this P(faster), in (0, 1)"
+    )
+    c.add_argument(
+        "--credible-mass", type=unit, default=0.95, help="credible interval mass, in (0, 1)"
+    )
+    c.add_argument(
+        "--prior-alpha",
+        type=real(0.0, MAX_PRIOR_ALPHA, low_open=True),
+        default=1.0,
+        help=f"Dirichlet prior per outcome, in (0, {sci(MAX_PRIOR_ALPHA)}]",
+    )
+    c.add_argument(
+        "--draws",
+        type=integer(100, MAX_DRAWS),
+        default=20_000,
+        help=f"posterior draws, in [100, {sci(MAX_DRAWS)}]",
+    )
+    _add_seed_and_step(c, "time step per visit of Run")
     _add_json(c)
 
     g = sub.add_parser(
@@ -129,7 +225,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         formatter_class=fmt,
     )
     g.add_argument("file", type=Path, help="YAML or JSON spec of the retry graph")
-    g.add_argument("--step-s", type=float, default=1.0, help="time step per zero-dwell visit")
+    g.add_argument(
+        "--step-s",
+        type=STEP,
+        default=1.0,
+        help=f"time step per zero-dwell visit, s, in [0, {sci(MAX_TIME_S)}]",
+    )
     g.add_argument("--given", default=None, help="also condition on ending in this state")
     _add_json(g)
 
@@ -154,12 +255,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _emit(result: dict[str, Any], as_json: bool, words: str) -> None:
-    sys.stdout.write((json.dumps(result, indent=2) if as_json else words) + "\n")
+    """Print the result, or refuse (exit 2) if any number in it is not finite."""
+    for key, value in _numbers(result):
+        if not math.isfinite(value):
+            raise MakespanInputError(
+                f"the result {key} = {value} is not a finite number: the inputs are beyond "
+                "double precision (a success probability this close to 0 makes a formula "
+                "overflow, or divide by a difference that rounds to 0); nothing is printed"
+            )
+    sys.stdout.write((json.dumps(result, indent=2, allow_nan=False) if as_json else words) + "\n")
+
+
+def _numbers(value: Any, key: str = "") -> Iterator[tuple[str, float]]:
+    """Every float in a nested result, with its dotted key."""
+    if isinstance(value, dict):
+        for k, v in value.items():
+            yield from _numbers(v, f"{key}.{k}" if key else str(k))
+    elif isinstance(value, list | tuple):
+        for i, v in enumerate(value):
+            yield from _numbers(v, f"{key}[{i}]")
+    elif isinstance(value, float):
+        yield key, value
 
 
 def run(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from preempt.config import ConfigError
-    from preempt.makespan.params import MakespanInputError
 
     handlers = {
         "derive": _derive,
@@ -168,10 +290,13 @@ def run(args: argparse.Namespace) -> int:
         "observed": _observed,
         "decide": _decide,
         "graph": _graph,
-        "stage": _stage,
     }
     try:
-        return handlers[args.makespan_command](args)
+        if args.makespan_command == "stage":
+            return _stage(args)
+        # An overflow is reported in words by `_emit` (or the library), not as numpy warnings.
+        with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+            return handlers[args.makespan_command](args)
     except (MakespanInputError, ConfigError) as err:
         log.error("%s", err)
         return 2
@@ -298,21 +423,13 @@ def _preemptive(args: argparse.Namespace) -> int:
 
 
 def load_mapping(path: Path) -> Any:
-    """Parse a YAML or JSON file (yaml.safe_load reads both), naming the file on errors."""
-    import yaml
-
-    from preempt.makespan.params import MakespanInputError
+    """Parse a YAML or JSON file (numbers as YAML 1.2 reads them), naming the file on errors."""
+    from preempt.yamlio import DocumentError, load_file
 
     try:
-        text = Path(path).read_text()
-    except OSError as err:
-        raise MakespanInputError(f"{path}: cannot read: {err}") from err
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" line {mark.line + 1}" if mark is not None else ""
-        raise MakespanInputError(f"{path}:{where}: not valid YAML/JSON: {err}") from err
+        return load_file(path)
+    except DocumentError as err:
+        raise MakespanInputError(str(err)) from err
 
 
 def _observations(path: Path) -> Any:
