@@ -25,8 +25,17 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
+import aeon
 import numpy as np
+from aeon.classification.convolution_based import MiniRocketClassifier
+from aeon.transformations.collection.convolution_based._minirocket import (
+    MiniRocket,
+    _static_transform_multi,
+)
+from dvclive import Live
+from numba import get_num_threads, set_num_threads
 
+from preempt import io
 from preempt.errors import UserError
 from preempt.models.arguments import (
     CHANNELS,
@@ -107,7 +116,6 @@ class MiniRocketWindows:
 
     def fit(self, x: np.ndarray, y: np.ndarray) -> MiniRocketWindows:
         """Fit on windows `x` (N, C, window) and labels `y` (N,) in {0, 1}."""
-        from aeon.classification.convolution_based import MiniRocketClassifier
 
         self._clf = MiniRocketClassifier(
             n_kernels=self.n_kernels,
@@ -132,11 +140,6 @@ class MiniRocketWindows:
 
     def features(self, x: np.ndarray) -> np.ndarray:
         """MiniRocket features (N, F) of windows (N, C, window), aeon's numba transform."""
-        from aeon.transformations.collection.convolution_based._minirocket import (
-            MiniRocket,
-            _static_transform_multi,
-        )
-        from numba import get_num_threads, set_num_threads
 
         if self._params is None:
             raise RuntimeError("MiniRocketWindows: call fit (or load) before scoring")
@@ -178,9 +181,6 @@ class MiniRocketWindows:
 
     def save(self, path: str | Path, extra: dict[str, Any] | None = None) -> Path:
         """Write the fitted arrays and a JSON header (`extra`: e.g. the model config)."""
-        import aeon
-
-        from preempt import io
 
         if self._params is None:
             raise RuntimeError("MiniRocketWindows: nothing to save before fit")
@@ -358,7 +358,6 @@ def export_stage_outputs(
     fitted arrays and the model config, no pickle), the work directory (no checkpoints:
     nothing is resumed) and one DVCLive step of the validation metrics, so that
     `dvc exp run -S model=minirocket` finds every output the torch models write."""
-    from preempt import io
 
     with io.atomic_dir(out_dir) as tmp:
         model.save(tmp / "model.npz", extra={"model": params["model"]})
@@ -368,8 +367,6 @@ def export_stage_outputs(
             Path(work_dir) / "README.txt", "MiniRocket is fitted in one pass: no checkpoints.\n"
         )
     if live_dir is not None:
-        from dvclive import Live
-
         with Live(dir=str(live_dir), save_dvc_exp=False, dvcyaml=None) as live:
             for key, value in metrics.items():
                 if key.startswith("val_") and isinstance(value, int | float):

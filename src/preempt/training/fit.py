@@ -12,15 +12,32 @@ resuming from `last.ckpt` continue the same run.
 
 from __future__ import annotations
 
+import hashlib
+import importlib.util
+import json
 import logging
 import time
+from io import BytesIO
 from pathlib import Path
 from typing import Any
 
+import lightning.pytorch as pl
 import numpy as np
+import torch
+from dvclive.lightning import DVCLiveLogger
+from lightning.pytorch.callbacks import (
+    EarlyStopping,
+    LearningRateMonitor,
+    ModelCheckpoint,
+    TQDMProgressBar,
+)
 
+import preempt
+from preempt import io
+from preempt.models import count_parameters
 from preempt.models.registry import build_net, build_optimizer
 from preempt.training.data import StoreLike, WindowDataModule, attempt_set, split, window_starts
+from preempt.training.module import WindowLitModule, evaluation_metrics
 
 log = logging.getLogger(__name__)
 
@@ -39,11 +56,9 @@ def _clean(metrics: dict[str, Any]) -> dict[str, Any]:
 
 
 def _stride(tcfg: dict[str, Any], mcfg: dict[str, Any], key: str) -> int:
-    """`train.<key>` when set (not null), else the model's own choice, else 1."""
-    value = tcfg.get(key)
-    if value is None:
-        value = mcfg.get(key, 1)
-    return int(value)
+    """`train.<key>` when set (not null), else the model's own choice."""
+    value = tcfg[key]
+    return int(mcfg[key] if value is None else value)
 
 
 def _trainer_kwargs(tcfg: dict[str, Any], mcfg: dict[str, Any]) -> dict[str, Any]:
@@ -52,7 +67,7 @@ def _trainer_kwargs(tcfg: dict[str, Any], mcfg: dict[str, Any]) -> dict[str, Any
     kwargs = dict(tcfg["trainer"])
     cap = mcfg.get("max_epochs")
     if cap is not None:
-        kwargs["max_epochs"] = min(int(cap), int(kwargs.get("max_epochs") or cap))
+        kwargs["max_epochs"] = min(int(cap), int(kwargs["max_epochs"]))
     return kwargs
 
 
@@ -69,29 +84,18 @@ def fit(
     progress: bool = True,
 ) -> tuple[dict[str, Any], Any]:
     """Train one model; returns (metrics, trained LightningModule or rocket model)."""
-    import lightning.pytorch as pl
-    import torch
 
     seed = int(params["seed"])
     tcfg, mcfg = params["train"], params["model"]
     window = int(params["data"]["window"])
     pl.seed_everything(seed, workers=True, verbose=False)
-    if tcfg.get("threads"):
+    if tcfg["threads"]:
         torch.set_num_threads(int(tcfg["threads"]))
     model = build_model(params)
     if not isinstance(model, torch.nn.Module):
         return _fit_rocket(params, store, model), model
 
-    torch.use_deterministic_algorithms(bool(tcfg.get("deterministic", True)))
-    from lightning.pytorch.callbacks import (
-        EarlyStopping,
-        LearningRateMonitor,
-        ModelCheckpoint,
-        TQDMProgressBar,
-    )
-
-    from preempt.models import count_parameters
-    from preempt.training.module import WindowLitModule
+    torch.use_deterministic_algorithms(bool(tcfg["deterministic"]))
 
     dm = WindowDataModule(
         store,
@@ -104,10 +108,10 @@ def fit(
         batch_size=int(tcfg["batch_size"]),
         train_stride=_stride(tcfg, mcfg, "train_stride"),
         val_stride=_stride(tcfg, mcfg, "val_stride"),
-        max_attempts=tcfg.get("max_attempts"),
-        segment=tcfg.get("segment"),
+        max_attempts=tcfg["max_attempts"],
+        segment=tcfg["segment"],
     )
-    standardize = bool(mcfg.get("standardize", False))
+    standardize = bool(mcfg["standardize"])
     lit = WindowLitModule(
         model,
         build_optimizer(mcfg["optimizer"], where="model.optimizer"),
@@ -133,7 +137,7 @@ def fit(
     callbacks: list[Any] = [checkpoint, latest]
     if progress:
         callbacks.append(TQDMProgressBar(refresh_rate=10))
-    if tcfg.get("early_stopping_patience"):
+    if tcfg["early_stopping_patience"]:
         callbacks.append(
             EarlyStopping(
                 monitor=tcfg["monitor"],
@@ -145,8 +149,6 @@ def fit(
     _guard_checkpoints(params, store, ckpt_dir)
     logger: Any = False
     if live_dir is not None:
-        from dvclive.lightning import DVCLiveLogger
-
         logger = DVCLiveLogger(
             dir=str(live_dir),
             save_dvc_exp=False,
@@ -157,7 +159,7 @@ def fit(
     trainer = pl.Trainer(
         callbacks=callbacks,
         logger=logger,
-        deterministic=bool(tcfg.get("deterministic", True)),
+        deterministic=bool(tcfg["deterministic"]),
         default_root_dir=str(work_dir),
         reload_dataloaders_every_n_epochs=1,
         enable_progress_bar=progress,
@@ -165,7 +167,7 @@ def fit(
         num_sanity_val_steps=0,
         **_trainer_kwargs(tcfg, mcfg),
     )
-    resume = last if (tcfg.get("resume", True) and last.exists()) else None
+    resume = last if (tcfg["resume"] and last.exists()) else None
     if resume is not None:
         log.info("resuming from %s", resume)
     t0 = time.perf_counter()
@@ -204,10 +206,6 @@ def code_fingerprint(target: str | None = None) -> str:
     """SHA-256 of the sources that determine the training: data, module, fit, the model
     base class and the module of the network class `target` (`model.net._target_`), so
     that editing another model's module does not discard this model's checkpoints."""
-    import hashlib
-    import importlib.util
-
-    import preempt
 
     root = Path(preempt.__file__).parent
     files = [root / rel for rel in _TRAINING_SOURCES]
@@ -225,7 +223,6 @@ def data_fingerprint(store: StoreLike) -> str:
     """SHA-256 of the attempts a run learns from: F/T samples, attempt bounds, outcomes,
     experiments and contact indices (a checkpoint of other data must never be resumed:
     `-S dataset=sim` would otherwise "resume" the real data's finished run)."""
-    import hashlib
 
     a = store.attempts
     digest = hashlib.sha256()
@@ -253,16 +250,13 @@ def run_fingerprint(params: dict[str, Any], store: StoreLike) -> dict[str, Any]:
         "train": train,
         "window": params["data"]["window"],
         "seed": params["seed"],
-        "code": code_fingerprint(params["model"].get("net", {}).get("_target_")),
+        "code": code_fingerprint(params["model"]["net"]["_target_"]),
         "data": data_fingerprint(store),
     }
 
 
 def _guard_checkpoints(params: dict[str, Any], store: StoreLike, ckpt_dir: Path) -> None:
     """Discard checkpoints of a run with other parameters or data, so they are never resumed."""
-    import json
-
-    from preempt import io
 
     stamp = ckpt_dir.with_name(ckpt_dir.name + ".json")  # beside, not in, Lightning's dir
     wanted = run_fingerprint(params, store)
@@ -288,7 +282,6 @@ def _windows(ft: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
 
 def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[str, Any]:
     """MiniRocket: fit on strided training windows, evaluate on strided validation windows."""
-    from preempt.training.module import evaluation_metrics
 
     tcfg, mcfg = params["train"], params["model"]
     window, seed = int(params["data"]["window"]), int(params["seed"])
@@ -326,11 +319,6 @@ def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[st
 def export(lit: Any, params: dict[str, Any], out_dir: Path) -> list[Path]:
     """Write `model.pt` (weights + config, loadable with weights_only=True) and
     `detector.onnx` (raw windows (N, 6, window) -> [P(success), P(failure)])."""
-    from io import BytesIO
-
-    import torch
-
-    from preempt import io
 
     written: list[Path] = []
     det = lit.detector()

@@ -19,6 +19,7 @@ import lightning.pytorch as pl
 import numpy as np
 import torch
 import torch.nn.functional as nnf
+from sklearn.metrics import balanced_accuracy_score, roc_auc_score
 from torch import nn
 
 from preempt.models.base import WindowClassifier
@@ -26,7 +27,6 @@ from preempt.models.base import WindowClassifier
 
 def binary_metrics(y: np.ndarray, p_fail: np.ndarray) -> dict[str, float | None]:
     """Accuracy, balanced accuracy and ROC AUC of P(failure) against labels (1 = failure)."""
-    from sklearn.metrics import balanced_accuracy_score, roc_auc_score
 
     pred = (p_fail > 0.5).astype(int)
     both = len(np.unique(y)) == 2
