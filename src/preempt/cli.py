@@ -34,9 +34,9 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train": ("preempt.stages.train", "stage: train the FCN failure predictor; export it"),
     "train_aggregate": ("preempt.stages.train_aggregate", "tabulate a training sweep: mean ± SD"),
     "ablation": ("preempt.stages.ablation", "stage: the training ablation grid + table"),
-    "detect": ("preempt.detect.stage", "stage: early failure detection; Eq. 1 from its confusion"),
+    "detect": ("preempt.stages.detect", "stage: early failure detection; Eq. 1 from its confusion"),
     "zoo_train": ("preempt.stages.zoo_train", "stage: train one zoo model with its budget"),
-    "zoo": ("preempt.zoo.stage", "stage: every zoo model, paper and CV-selected rules; the best"),
+    "zoo": ("preempt.stages.zoo", "stage: every zoo model, paper and CV-selected rules; the best"),
     "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
     "report": ("preempt.stages.report", "stage: merge results fragments into results.json/.md"),
     "sim_calibration": (
@@ -92,14 +92,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
-    args = build_parser(_chosen(argv)).parse_args(argv)
-    plog.setup(args.verbose)
     try:
+        args = build_parser(_chosen(argv)).parse_args(argv)
+        plog.setup(args.verbose)
         return int(args._run(args) or 0)
     except UserError as err:  # a bad file, flag, key or output: one line, no traceback
         log.error("%s", err)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # also while a command's module is still being imported
         log.error("interrupted; outputs are written atomically, so nothing half-written is left")
         return 130
 
