@@ -16,7 +16,7 @@ start_offset_samples: 0
 experiment: reactive
 in_sample_experiment: training
 recorded_experiment: preemptive
-# counterfactual replay and bootstrap intervals (preempt.detect.replay / bounds; seed: `seed`)
+# counterfactual replay and bootstrap intervals (preempt.analysis.replay / bounds; seed: `seed`)
 replay:
   # Monte Carlo episodes per bootstrap replicate
   episodes: 10000

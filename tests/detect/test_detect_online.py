@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+from builders import MEAN, STD, confident_scorer
 
 from preempt.bt.robot import Classifier
 from preempt.data.contact import ContactRule, detect_contact
@@ -16,8 +17,6 @@ from preempt.detect.offline import decide
 from preempt.detect.online import OnlineDetector, StreamingContact
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import TorchScorer, build_net
-
-from .conftest import MEAN, STD, confident_scorer
 
 
 def random_stream(n: int, seed: int = 0) -> np.ndarray:

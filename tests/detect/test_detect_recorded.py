@@ -5,14 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from builders import confident_scorer
 
 from preempt.data.store import Store
 from preempt.data.synthetic import DETECTOR_LAG
 from preempt.detect.offline import decide
 from preempt.detect.recorded import agreement, aligned_starts, reconstruct, summary
 from preempt.detect.rule import NEG, NONE, POS, DecisionRule
-
-from .conftest import confident_scorer
 
 
 def store_from(detectors: list[np.ndarray], success: list[bool]) -> Store:

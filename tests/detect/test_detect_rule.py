@@ -105,9 +105,12 @@ def test_rule_parameters_are_checked() -> None:
         DecisionRule(start_offset_samples=-1)
     with pytest.raises(DetectConfigError, match=r"detect\.threshold"):
         DecisionRule.from_params({"inclusive": False, "start": "contact"})
-    rule = DecisionRule.from_params(
-        {"threshold": 0.9, "inclusive": True, "start": "contact", "start_offset_samples": 5},
-        window=200,
-    )
+    detect = {"threshold": 0.9, "inclusive": True, "window": 200, "start": "contact"}
+    with pytest.raises(DetectConfigError, match=r"detect\.start_offset_samples"):
+        DecisionRule.from_params(detect)  # every key from conf/detect, no default
+    detect["start_offset_samples"] = 5
+    rule = DecisionRule.from_params(detect, window=200)
     assert rule.window == 200 and rule.start_index(100) == 105 and rule.start_index(-1) == -1
+    with pytest.raises(DetectConfigError, match=r"detect\.window = 200: must equal .* \(350\)"):
+        DecisionRule.from_params(detect, window=350)  # not the network's window
     assert DecisionRule(start="first_sample", start_offset_samples=3).start_index(-1) == 3

@@ -5,60 +5,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import pandas as pd
 import pytest
+from builders import tiny_store
 
 from preempt import config
 from preempt.data.store import Store
-
-
-def tiny_store(
-    n_per_experiment: dict[str, int] | None = None, seed: int = 0, min_len: int = 400
-) -> Store:
-    """A valid `Store` of short attempts: failures carry a 2 Hz T_z oscillation after contact.
-
-    Experiments alternate success/failure; `contact_index` is 20-40 samples in, and every
-    attempt has a few dozen stride-1 windows of 350 after contact.
-    """
-    n_per_experiment = n_per_experiment or {"training": 16, "reactive": 4}
-    rng = np.random.default_rng(seed)
-    rows: list[dict[str, Any]] = []
-    fts = []
-    for exp, n in n_per_experiment.items():
-        for k in range(n):
-            length = int(rng.integers(min_len, min_len + 80))
-            contact = int(rng.integers(20, 40))
-            success = k % 2 == 0
-            ft = rng.normal(0.0, 0.3, size=(length, 6)).astype(np.float32)
-            ft[contact:, 2] -= 5.0
-            if not success:
-                t = np.arange(length - contact) * 0.02
-                ft[contact:, 5] += 1.5 * np.sin(2 * np.pi * 2.0 * t)
-            fts.append(ft)
-            rows.append(
-                {
-                    "experiment": exp,
-                    "file": f"{exp}/{k}.csv",
-                    "start_time": pd.Timestamp("2022-09-09", tz="UTC") + pd.Timedelta(minutes=k),
-                    "n_samples": length,
-                    "duration_s": (length - 1) * 0.02,
-                    "success": success,
-                    "contact_index": contact,
-                    "contact_time_s": contact * 0.02,
-                }
-            )
-    ft = np.concatenate(fts)
-    lengths = np.array([r["n_samples"] for r in rows])
-    offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-    t = np.concatenate([np.arange(n) * 0.02 for n in lengths])
-    return Store(
-        attempts=pd.DataFrame(rows),
-        ft=ft,
-        t=t,
-        detector=np.full((len(ft), 2), np.nan, dtype=np.float32),
-        offsets=offsets,
-    )
 
 
 def tiny_params(model: str = "paper_fcn", *overrides: str) -> dict[str, Any]:

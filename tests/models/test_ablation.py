@@ -27,7 +27,7 @@ def test_downstream_is_the_detect_stage_eq1_on_the_validation_attempts(
     from preempt.detect.confusion import Confusion
     from preempt.detect.offline import decide
     from preempt.detect.rule import DecisionRule
-    from preempt.stages.detect import eq1_prediction
+    from preempt.makespan.measured import eq1_prediction
 
     params = tiny_params("khanna_fcn")
     _, lit = fit(params, store, tmp_path / "w", progress=False)
@@ -45,7 +45,8 @@ def test_downstream_is_the_detect_stage_eq1_on_the_validation_attempts(
     frame = decide(store, lit.val_attempt_ids, downstream.scorer_of(lit), rule)
     conf = Confusion.from_frame(frame)
     assert {c: out[f"val_detect_{c}"] for c in downstream.CELLS} == conf.counts
-    assert out["val_eq1_preemptive_s"] == pytest.approx(eq1_prediction(conf)["derived_step1_s"])
+    eq1 = eq1_prediction(conf.eq1_args(mtn_if_no_neg_s=0.0))
+    assert out["val_eq1_preemptive_s"] == pytest.approx(eq1["derived_step1_s"])
     assert conf.counts["tp"] + conf.counts["fn"] + conf.counts["tn"] + conf.counts["fp"] > 0
     off = downstream.evaluate(
         config.compose(

@@ -6,10 +6,10 @@
 - `online`: `OnlineDetector`, the robot's `preempt.bt.robot.Classifier`;
 - `offline`: whole attempts, one `forward_stream` pass each, for evaluation;
 - `confusion`: TP, FN, TN, FP, NCS, NCF, rates and MTS, MTF, MTN, MTP;
-- `recorded`: the authors' recorded detector, reconstructed; agreement with ours;
-- `stage`: the `detect` command.
+- `recorded`: the authors' recorded detector, reconstructed; agreement with ours.
 
-Only the rule is imported here (numpy only), so `preempt --help` stays fast.
+The paper-against-experiment work built on them (replay, bounds, rule selection, the
+zoo) is `preempt.analysis`; stage `detect` is `preempt.stages.detect`.
 """
 
 from preempt.detect.rule import NEG, NONE, POS, DecisionRule, first_crossing, first_crossings

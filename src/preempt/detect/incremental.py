@@ -30,6 +30,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from preempt.detect.scorer import Scorer, TorchScorer
+from preempt.models.fcn import DilatedFCN
 
 
 class Stepper(Protocol):
@@ -70,8 +71,6 @@ class IncrementalFCN:
     """`preempt.models.fcn.DilatedFCN` (eval mode) one sample at a time."""
 
     def __init__(self, scorer: TorchScorer) -> None:
-        from preempt.models.fcn import DilatedFCN
-
         model = scorer.model
         if not isinstance(model, DilatedFCN):
             raise TypeError(f"IncrementalFCN needs a DilatedFCN, got {type(model).__name__}")
@@ -154,8 +153,6 @@ class FullWindowStepper:
 
 def make_stepper(scorer: Scorer, incremental: bool = True) -> Stepper:
     """The incremental form when the model has one (the dilated FCN), else the fallback."""
-    from preempt.models.fcn import DilatedFCN
-
     if incremental and isinstance(scorer, TorchScorer) and isinstance(scorer.model, DilatedFCN):
         return IncrementalFCN(scorer)
     return FullWindowStepper(scorer)

@@ -16,6 +16,7 @@ import logging
 
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from preempt.data.store import Store
 from preempt.detect.confusion import durations, sample_times
@@ -64,8 +65,6 @@ def stream_traces(
     Attempt j's trace has one row per window from `starts[j]`; it is empty when the
     attempt has no contact (start -1) or fewer samples than a window after the start.
     """
-    from tqdm import tqdm
-
     ids = np.asarray(attempt_ids, dtype=np.int64)
     traces: list[np.ndarray] = []
     lengths = np.zeros(ids.size, dtype=np.int64)

@@ -68,19 +68,26 @@ class DecisionRule:
 
     @classmethod
     def from_params(cls, detect: dict[str, Any], window: int | None = None) -> DecisionRule:
-        """From params `detect` (`window` defaults to detect.window, else data.window)."""
+        """From params `detect`; `window`, where given, is the network's input (params
+        data.window), which detect.window must equal: a rule over windows of another
+        length would time decisions the scorer never made."""
         try:
-            return cls(
+            rule = cls(
                 threshold=detect["threshold"],
                 inclusive=detect["inclusive"],
-                window=int(detect.get("window", window if window is not None else 350)),
+                window=int(detect["window"]),
                 start=detect["start"],
-                start_offset_samples=detect.get("start_offset_samples", 0),
+                start_offset_samples=detect["start_offset_samples"],
             )
         except KeyError as err:
             raise DetectConfigError(
                 f"params: missing key 'detect.{err.args[0]}' (conf/detect/paper.yaml has it)"
             ) from err
+        if window is not None and rule.window != window:
+            raise DetectConfigError(
+                f"detect.window = {rule.window}: must equal the network's window ({window})"
+            )
+        return rule
 
     def start_index(self, contact_index: int) -> int:
         """First sample of the first window of an attempt, or -1 (no contact found)."""

@@ -29,8 +29,13 @@ from pathlib import Path
 from typing import Any, Protocol
 
 import numpy as np
+import torch
+from numpy.lib.stride_tricks import sliding_window_view
 
 from preempt.errors import UserError
+from preempt.models.arguments import ModelConfigError, one_line
+from preempt.models.registry import build_net as build_registered
+from preempt.models.rocket import MiniRocketWindows, RocketFileError
 
 #: the longest decision period a model config may ask for (samples; 1 = every window)
 MAX_DECISION_PERIOD = 100_000
@@ -94,15 +99,11 @@ class TorchScorer:
 
     def _normalise(self, x: np.ndarray) -> Any:
         """(..., C, n) raw samples -> the normalised float32 tensor the model was trained on."""
-        import torch
-
         x = torch.from_numpy(np.ascontiguousarray(x, dtype=np.float32))
         mean = torch.from_numpy(self.mean)[:, None]
         return (x - mean) / torch.from_numpy(self.std)[:, None]
 
     def stream_probs(self, ft: np.ndarray) -> np.ndarray:
-        import torch
-
         ft = np.asarray(ft)
         if ft.ndim != 2 or ft.shape[1] != self.in_channels:
             raise ValueError(f"ft must be (n, {self.in_channels}), got {ft.shape}")
@@ -114,8 +115,6 @@ class TorchScorer:
             return torch.softmax(logits, dim=-1).double().numpy()
 
     def window_probs(self, windows: np.ndarray) -> np.ndarray:
-        import torch
-
         with torch.no_grad():
             x = self._normalise(windows)
             return torch.softmax(self.model(x), dim=-1).double().numpy()
@@ -129,8 +128,6 @@ def untrained_scorer(
     `logit_scale` multiplies the output layer so that an untrained network is confident
     (and so crosses thresholds) at varying steps; 1.0 leaves it as initialised.
     """
-    import torch
-
     model = build_net(net, seed)
     out = getattr(model, "out", None)
     if logit_scale != 1.0 and isinstance(out, torch.nn.Linear):
@@ -147,11 +144,6 @@ def build_net(net: Mapping[str, Any], seed: int = 0, where: str = "model.net") -
     Built by `preempt.models.registry.build_net` (exact class names, checked plain
     arguments, never Hydra's `instantiate`); raises its `ModelConfigError` naming `where`.
     """
-    import torch
-
-    from preempt.models.arguments import ModelConfigError
-    from preempt.models.registry import build_net as build_registered
-
     torch.manual_seed(seed)
     model = build_registered(net, where)
     if not isinstance(model, torch.nn.Module):
@@ -167,8 +159,6 @@ ROCKET_FILE = "model.npz"
 
 def _strided_windows(ft: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
     """(N, C, window) copies of the windows of `ft` (n, C) starting at `starts`."""
-    from numpy.lib.stride_tricks import sliding_window_view
-
     view = sliding_window_view(ft, window, axis=0)  # (n - window + 1, C, window), no copy
     return np.ascontiguousarray(view[starts])
 
@@ -272,8 +262,6 @@ def load_scorer(path: str | Path, decision_period: int | None = None) -> Any:
 
 
 def _load_rocket(path: Path, decision_period: int | None) -> Any:
-    from preempt.models.rocket import MiniRocketWindows, RocketFileError
-
     try:
         model, header = MiniRocketWindows.load(path)
     except RocketFileError as err:
@@ -286,10 +274,6 @@ def _load_rocket(path: Path, decision_period: int | None) -> Any:
 
 
 def _load_torch(path: Path) -> TorchScorer:
-    import torch
-
-    from preempt.models.arguments import ModelConfigError, one_line
-
     if not path.is_file():
         raise ModelFileError(f"{path}: no model file; run `dvc repro train` (writes models/)")
     try:

@@ -67,7 +67,7 @@ class AttemptSet:
         index = np.asarray(index, dtype=np.int64)
         lengths = self.lengths[index]
         offsets = np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64)
-        rows = _ranges(self.offsets[index], lengths)
+        rows = ranges(self.offsets[index], lengths)
         return AttemptSet(
             ft=self.ft[rows],
             offsets=offsets,
@@ -77,7 +77,7 @@ class AttemptSet:
         )
 
 
-def _ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+def ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
     """Concatenated `arange(s, s + n)` for each (s, n), vectorised."""
     total = int(lengths.sum())
     if total == 0:
@@ -124,7 +124,7 @@ def attempt_set(store: StoreLike, experiment: str, window: int) -> AttemptSet:
     sel, begin, lengths = sel[keep], begin[keep], lengths[keep]
     ids = att.index.to_numpy(dtype=np.int64)[sel]
     groups = att["episode"].to_numpy(dtype=np.int64)[sel] if "episode" in att.columns else ids
-    ft = np.asarray(store.ft, dtype=np.float32)[_ranges(begin, lengths)]
+    ft = np.asarray(store.ft, dtype=np.float32)[ranges(begin, lengths)]
     return AttemptSet(
         ft=np.ascontiguousarray(ft),
         offsets=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),

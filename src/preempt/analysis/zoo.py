@@ -6,11 +6,14 @@
    training used: `preempt.training.data.WindowDataModule` rebuilt from the model's
    parameters, so it cannot drift) and on the reactive verification set.
 2. The rule: threshold and start offset chosen by K-fold cross-validation of Eq. 1's
-   predicted makespan on the validation attempts (`preempt.detect.select`), the final
+   predicted makespan on the validation attempts (`preempt.analysis.select`), the final
    rule on all of them; the paper's rule (0.90, offset 0) beside it.
-3. Each rule once on the verification set: confusion, MTS/MTF/MTN/MTP and Eq. 1 (the
-   detect stage's `eq1_prediction`, so the forms agree with results row
-   `eq1_predicted_preemptive_s`).
+3. Each rule once on the verification set: confusion, MTS/MTF/MTN/MTP and Eq. 1
+   (`preempt.makespan.measured.eq1_prediction`, as stage detect reports it, so the
+   forms agree with results row `eq1_predicted_preemptive_s`).
+
+`evaluate_zoo` runs every model and gathers the stage's metrics, curves and table
+(`preempt.analysis.zoo_table`).
 """
 
 from __future__ import annotations
@@ -21,15 +24,30 @@ from typing import Any
 
 import numpy as np
 
-from preempt.detect.select import Grid, Traces
+from preempt import config
+from preempt.analysis.measured import json_safe
+from preempt.analysis.select import (
+    Grid,
+    Traces,
+    argmin_cell,
+    cross_validate,
+    crossing_grid,
+    cv_folds,
+    grid_makespan,
+    threshold_grid,
+)
+from preempt.analysis.zoo_table import best_of, point, table_rows
+from preempt.detect.confusion import Confusion, durations
+from preempt.detect.offline import start_indices, stream_traces
+from preempt.detect.rule import DecisionRule
+from preempt.makespan.measured import eq1_prediction
+from preempt.training.data import WindowDataModule
 
 log = logging.getLogger(__name__)
 
 
 def validation_ids(store: Any, params: dict[str, Any]) -> np.ndarray:
     """Attempt ids of the validation split the model was trained with (seeded)."""
-    from preempt.training.data import WindowDataModule
-
     tcfg = params["train"]
     dm = WindowDataModule(
         store,
@@ -37,7 +55,7 @@ def validation_ids(store: Any, params: dict[str, Any]) -> np.ndarray:
         experiment=tcfg["experiment"],
         val_fraction=float(tcfg["val_fraction"]),
         seed=int(params["seed"]),
-        max_attempts=tcfg.get("max_attempts"),
+        max_attempts=tcfg["max_attempts"],
     )
     return np.sort(np.asarray(dm.val_set.attempt_ids, dtype=np.int64))
 
@@ -66,9 +84,6 @@ def build_traces(
     progress: bool = False,
 ) -> Traces:
     """Traces of `ids` under the rule's start (the offline detector's `stream_traces`)."""
-    from preempt.detect.confusion import durations
-    from preempt.detect.offline import start_indices, stream_traces
-
     ids = np.asarray(ids, dtype=np.int64)
     starts = start_indices(store, ids, rule)
     probs, offsets = stream_traces(store, ids, scorer, starts, progress)
@@ -95,13 +110,10 @@ def build_traces(
 
 def cell_report(grid: Grid, traces: Traces, d: int, t: int) -> dict[str, Any]:
     """Confusion, mean times and Eq. 1 (all forms) of grid cell (δ index d, θ index t)."""
-    from preempt.detect.confusion import Confusion
-    from preempt.detect.stage import eq1_prediction
-
     conf = Confusion.from_decisions(
         traces.success, grid.code[d, t], grid.time_s[d, t], traces.duration_s
     )
-    return {**conf.as_dict(), "eq1": eq1_prediction(conf)}
+    return {**conf.as_dict(), "eq1": eq1_prediction(conf.eq1_args(mtn_if_no_neg_s=0.0))}
 
 
 def cv_curve(
@@ -110,8 +122,6 @@ def cv_curve(
     """Cross-validated predicted makespan per threshold (T,): for each θ the start offset
     is chosen on K-1 folds, the held-out fold decided with it, Eq. 1 on the pooled
     out-of-fold decisions (the honest curve for the figure)."""
-    from preempt.detect.select import cv_folds, grid_makespan
-
     s = np.asarray(success, dtype=bool)
     fold = cv_folds(s, folds, seed)
     n_t, n = grid.thresholds.size, s.size
@@ -131,6 +141,47 @@ def _curve(values: np.ndarray) -> list[float | None]:
     return [float(v) if np.isfinite(v) else None for v in values]
 
 
+def _axes(
+    selection: dict[str, Any], threshold: float, period: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(thresholds, start offsets, skipped offsets) of the rule grid: the paper's
+    threshold always in it, offset 0 always, offsets off the model's decision period
+    skipped."""
+    thresholds = threshold_grid(selection["thresholds"])
+    thresholds = np.unique(np.append(thresholds, float(threshold)))
+    offsets = np.asarray(sorted({0, *(int(o) for o in selection["start_offsets"])}), dtype=np.int64)
+    return thresholds, offsets[offsets % period == 0], offsets[offsets % period != 0]
+
+
+def _curves(
+    g_val: Grid,
+    val: Traces,
+    surface_ver: np.ndarray,
+    surface_val: np.ndarray,
+    folds: int,
+    seed: int,
+) -> dict[str, Any]:
+    """Makespan against threshold for fig_threshold (key `curves`)."""
+    best_d_per_t = np.argmin(surface_val, axis=0)
+    cols = np.arange(g_val.thresholds.size)
+    return {
+        "thresholds": [float(x) for x in g_val.thresholds],
+        "start_offsets": [int(x) for x in g_val.start_offsets],
+        "training_cv_s": _curve(cv_curve(g_val, val.success, val.duration_s, folds, seed)),
+        "training_validation_offset0_s": _curve(surface_val[0]),
+        "verification_offset0_s": _curve(surface_ver[0]),
+        "verification_best_offset_s": _curve(surface_ver[best_d_per_t, cols]),
+        "best_offset_per_threshold": [int(g_val.start_offsets[d]) for d in best_d_per_t],
+    }
+
+
+def _check_grid(name: str, grid_value: float, detect_value: float | None) -> None:
+    """The grid's Eq. 1 at the paper's rule is the detect stage's form (one evaluator)."""
+    ref = detect_value
+    if ref is not None and np.isfinite(grid_value) and abs(grid_value - ref) > 1e-9 * max(1.0, ref):
+        raise AssertionError(f"{name}: grid Eq. 1 {grid_value} != detect's form {ref}")
+
+
 def evaluate_model(
     name: str,
     scorer: Any,
@@ -140,35 +191,21 @@ def evaluate_model(
     progress: bool = False,
 ) -> dict[str, Any]:
     """Everything the zoo reports about one model (JSON-ready dict, curves included)."""
-    from preempt import config
-    from preempt.detect.rule import DecisionRule
-    from preempt.detect.select import (
-        argmin_cell,
-        cross_validate,
-        crossing_grid,
-        grid_makespan,
-        threshold_grid,
-    )
-
     zoo = config.section(params, "zoo")
     sel = zoo["selection"]
-    det = config.section(params, "detect")
-    rule = DecisionRule.from_params(det, window=int(params["data"]["window"]))
+    rule = DecisionRule.from_params(
+        config.section(params, "detect"), window=int(params["data"]["window"])
+    )
     time_source = str(config.section(params, "stats", "time_source"))
     dt = float(config.section(params, "data", "sample_period_s"))
     period = int(getattr(scorer, "decision_period", 1))
-    thresholds = threshold_grid(sel["thresholds"])
-    thresholds = np.unique(np.append(thresholds, float(rule.threshold)))
-    offsets = np.asarray(sorted({0, *(int(o) for o in sel["start_offsets"])}), dtype=np.int64)
-    skipped = offsets[offsets % period != 0]
-    offsets = offsets[offsets % period == 0]
-    seed = int(sel.get("seed", params["seed"]))
-    folds = int(sel["folds"])
+    thresholds, offsets, skipped = _axes(sel, rule.threshold, period)
+    seed, folds = int(sel["seed"]), int(sel["folds"])
 
     t0 = time.perf_counter()
     val_ids = validation_ids(store, params)
     val_success = store.attempts.loc[val_ids, "success"].to_numpy(dtype=bool)
-    val_ids = subsample(val_ids, val_success, zoo.get("max_attempts"), seed)
+    val_ids = subsample(val_ids, val_success, zoo["max_attempts"], seed)
     val = build_traces(store, val_ids, scorer, rule, time_source, dt, progress)
     ver = build_traces(store, verification_ids, scorer, rule, time_source, dt, progress)
     t_traces = time.perf_counter() - t0
@@ -182,11 +219,10 @@ def evaluate_model(
     d_paper, t_paper = 0, int(np.flatnonzero(thresholds == rule.threshold)[0])
     d_cv = int(np.flatnonzero(offsets == chosen.start_offset_samples)[0])
     t_cv = int(np.flatnonzero(thresholds == chosen.threshold)[0])
-    surface_val = chosen.surface_s
     surface_ver = grid_makespan(g_ver.code, g_ver.time_s, ver.success, ver.duration_s)
-    best_d_per_t = np.argmin(surface_val, axis=0)
-    cols = np.arange(thresholds.size)
     paper_val = cell_report(g_val, val, d_paper, t_paper)
+    paper_ver = cell_report(g_ver, ver, d_paper, t_paper)
+    cv_ver = cell_report(g_ver, ver, d_cv, t_cv)
     out = {
         "model": name,
         "decision_period": period,
@@ -199,42 +235,80 @@ def evaluate_model(
             "threshold": float(rule.threshold),
             "start_offset_samples": 0,
             "training_validation": paper_val,
-            "verification": cell_report(g_ver, ver, d_paper, t_paper),
+            "verification": paper_ver,
         },
         "cv_rule": {
             **chosen.as_dict(),
             "training_validation": cell_report(g_val, val, d_cv, t_cv),
-            "verification": cell_report(g_ver, ver, d_cv, t_cv),
+            "verification": cv_ver,
         },
-        "curves": {
-            "thresholds": [float(x) for x in thresholds],
-            "start_offsets": [int(x) for x in offsets],
-            "training_cv_s": _curve(
-                cv_curve(g_val, val.success, val.duration_s, min(folds, val.n), seed)
-            ),
-            "training_validation_offset0_s": _curve(surface_val[0]),
-            "verification_offset0_s": _curve(surface_ver[0]),
-            "verification_best_offset_s": _curve(surface_ver[best_d_per_t, cols]),
-            "best_offset_per_threshold": [int(offsets[d]) for d in best_d_per_t],
-        },
+        "curves": _curves(g_val, val, surface_ver, chosen.surface_s, min(folds, val.n), seed),
     }
-    check = surface_ver[d_paper, t_paper]
-    ref = out["paper_rule"]["verification"]["eq1"]["derived_step1_s"]
-    if ref is not None and np.isfinite(check) and abs(check - ref) > 1e-9 * max(1.0, ref):
-        raise AssertionError(f"{name}: grid Eq. 1 {check} != detect's form {ref}")
-    d_best, t_best = argmin_cell(surface_val)
-    assert (d_best, t_best) == (d_cv, t_cv)
+    _check_grid(name, surface_ver[d_paper, t_paper], paper_ver["eq1"]["derived_step1_s"])
+    assert argmin_cell(chosen.surface_s) == (d_cv, t_cv)
     log.info(
         "%s: paper rule val %.1f s / verification %s s; CV rule θ=%.4g δ=%d: CV %s s, "
         "verification %s s (traces %.0f s, selection %.2f s)",
         name,
         paper_val["eq1"]["derived_step1_s"] or float("nan"),
-        out["paper_rule"]["verification"]["eq1"]["derived_step1_s"],
+        paper_ver["eq1"]["derived_step1_s"],
         chosen.threshold,
         chosen.start_offset_samples,
         chosen.cv_makespan_s,
-        out["cv_rule"]["verification"]["eq1"]["derived_step1_s"],
+        cv_ver["eq1"]["derived_step1_s"],
         t_traces,
         t_select,
     )
     return out
+
+
+def verification_ids(store: Any, params: dict[str, Any]) -> np.ndarray:
+    """The reactive verification attempts every model is reported on (subsampled for CI
+    runs by params zoo.max_attempts, outcome-balanced and seeded)."""
+    zoo = config.section(params, "zoo")
+    ids = store.ids(str(config.section(params, "detect", "experiment")))
+    success = store.attempts.loc[ids, "success"].to_numpy(dtype=bool)
+    return subsample(ids, success, zoo["max_attempts"], int(zoo["selection"]["seed"]))
+
+
+def summarize(
+    entries: list[dict[str, Any]],
+    params: dict[str, Any],
+    n_verification: int,
+    measured_preemptive_s: float | None,
+) -> tuple[dict[str, Any], dict[str, Any], list[dict[str, Any]]]:
+    """(metrics, curves, table rows) of the stage from every model's `evaluate_model`."""
+    zoo = config.section(params, "zoo")
+    rows = table_rows(entries)
+    best = best_of(rows)
+    summary = {
+        "from_train_stage": zoo["from_train_stage"],
+        "selection": {
+            "validation_attempts": len(entries[0]["validation_attempts"]) if entries else 0,
+            "verification_attempts": n_verification,
+            "folds": int(zoo["selection"]["folds"]),
+            "seed": int(zoo["selection"]["seed"]),
+            "objective": "Eq. 1 derived chain, unit step, apply_validity=False",
+        },
+        "measured_preemptive_s": measured_preemptive_s,
+        "best": best,
+    }
+    metrics = {
+        **summary,
+        "models": {e["model"]: {k: v for k, v in e.items() if k != "curves"} for e in entries},
+    }
+    curves = {
+        "measured_preemptive_s": measured_preemptive_s,
+        "best": best,
+        "from_train_stage": summary["from_train_stage"],
+        "models": {
+            e["model"]: {
+                "curves": e["curves"],
+                "decision_period": e["decision_period"],
+                "paper_rule": point(e["paper_rule"]),
+                "cv_rule": point(e["cv_rule"]),
+            }
+            for e in entries
+        },
+    }
+    return json_safe(metrics), json_safe(curves), rows

@@ -33,6 +33,8 @@ from typing import Any
 import numpy as np
 
 from preempt.detect.rule import NEG, NONE, POS
+from preempt.makespan.measured import eq1_args, eq1_forms
+from preempt.training.data import ranges
 
 #: grid cells whose Eq. 1 is undefined (no success would ever end the episode) get this
 INFEASIBLE = np.inf
@@ -77,11 +79,9 @@ class Traces:
 
     def subset(self, index: np.ndarray) -> Traces:
         """The attempts `index` (in that order)."""
-        from preempt.training.data import _ranges
-
         index = np.asarray(index, dtype=np.int64)
         lengths = self.lengths[index]
-        rows = _ranges(self.offsets[index], lengths)
+        rows = ranges(self.offsets[index], lengths)
         return Traces(
             probs=self.probs[rows],
             step_time_s=self.step_time_s[rows],
@@ -166,17 +166,15 @@ def grid_makespan(
     success: np.ndarray,
     duration_s: np.ndarray,
     weight: np.ndarray | None = None,
-    step_s: float = 1.0,
 ) -> np.ndarray:
-    """Eq. 1 (derived chain, `apply_validity=False`) for every cell (..., n) -> (...).
+    """Eq. 1 (derived chain, unit step, `apply_validity=False`) for every cell (..., n) -> (...).
 
     `weight` (n,) in {0, 1} selects attempts (a fold); P_X = count / selected attempts,
-    MTS / MTF = mean duration of the selected successes / failures, MTN = mean Neg time
-    (0 where there is no Neg: its term vanishes). Cells where no selected success is
-    Pos or non-classified (P_TP + P_NCS = 0) are `INFEASIBLE`.
+    MTS / MTF = mean duration of the selected successes / failures (MTF 0 without a
+    failure: its term vanishes), MTN = mean Neg time (0 where there is no Neg: its term
+    vanishes). Cells where no selected success is Pos or non-classified
+    (P_TP + P_NCS = 0) are `INFEASIBLE`.
     """
-    from preempt.makespan.formulas import preemptive_array
-
     s = np.asarray(success, dtype=bool)
     w = np.ones(s.shape) if weight is None else np.asarray(weight, dtype=np.float64)
     total = w.sum()
@@ -196,20 +194,9 @@ def grid_makespan(
     n_neg = neg @ w
     t_neg = np.where(neg, np.nan_to_num(grid_time), 0.0) @ w
     with np.errstate(divide="ignore", invalid="ignore"):
-        mtn = np.where(n_neg > 0, t_neg / np.where(n_neg > 0, n_neg, 1.0), 0.0)
-        value = preemptive_array(
-            rate["tp"],
-            rate["fn"],
-            rate["tn"],
-            rate["fp"],
-            rate["ncs"],
-            rate["ncf"],
-            mts,
-            mtf,
-            mtn,
-            step_s=step_s,
-            apply_validity=False,
-        )
+        mtn = t_neg / n_neg  # NaN where no Neg
+    args = eq1_args(rate, mts, mtf, mtn, mtn_if_no_neg_s=0.0)
+    value = eq1_forms(args, ["derived_step1"])["derived_step1"]
     return np.where((rate["tp"] + rate["ncs"] > 0) & np.isfinite(value), value, INFEASIBLE)
 
 
@@ -269,7 +256,6 @@ def cross_validate(
     duration_s: np.ndarray,
     folds: int,
     seed: int,
-    step_s: float = 1.0,
 ) -> Selection:
     """K-fold choice of (δ, θ); the final rule is chosen on all attempts (module doc)."""
     s = np.asarray(success, dtype=bool)
@@ -281,9 +267,7 @@ def cross_validate(
     fold_rules: list[dict[str, float]] = []
     for f in range(folds):
         held = fold == f
-        surface = grid_makespan(
-            grid.code, grid.time_s, s, duration_s, (~held).astype(float), step_s
-        )
+        surface = grid_makespan(grid.code, grid.time_s, s, duration_s, (~held).astype(float))
         d, t = argmin_cell(surface)
         oof_code[held] = grid.code[d, t, held]
         oof_time[held] = grid.time_s[d, t, held]
@@ -299,11 +283,10 @@ def cross_validate(
             s,
             duration_s,
             held.astype(float),
-            step_s,
         )[0]
         fold_values.append(_finite(on_fold))
-    cv = grid_makespan(oof_code[None], oof_time[None], s, duration_s, None, step_s)[0]
-    surface = grid_makespan(grid.code, grid.time_s, s, duration_s, None, step_s)
+    cv = grid_makespan(oof_code[None], oof_time[None], s, duration_s)[0]
+    surface = grid_makespan(grid.code, grid.time_s, s, duration_s)
     d, t = argmin_cell(surface)
     return Selection(
         threshold=float(grid.thresholds[t]),
@@ -322,7 +305,7 @@ def threshold_grid(spec: dict[str, Any]) -> np.ndarray:
     if not 0 < start <= stop <= 1 or step <= 0:
         raise ValueError("zoo.selection.thresholds: need 0 < start <= stop <= 1 and step > 0")
     base = np.arange(start, stop + step / 2, step)
-    values = np.concatenate([base, np.asarray(spec.get("extra") or [], dtype=np.float64)])
+    values = np.concatenate([base, np.asarray(spec["extra"], dtype=np.float64)])
     values = np.unique(np.round(values, 6))
     if (values <= 0).any() or (values > 1).any():
         raise ValueError("zoo.selection.thresholds: every threshold must lie in (0, 1]")

@@ -10,12 +10,25 @@ from typing import Any
 import numpy as np
 import pandas as pd
 import pytest
+from builders import real_detect_store
 
-from preempt.detect import bounds, replay
-from preempt.detect.rule import NEG, NONE, POS
+from preempt.analysis import bounds, replay
+from preempt.data.episodes import group_episodes
+from preempt.data.store import Store
+from preempt.detect.confusion import durations
+from preempt.detect.recorded import reconstruct
+from preempt.detect.rule import NEG, NONE, POS, DecisionRule
+from preempt.figures import model_vs_experiment as fig
+from preempt.figures.style import FigureInputError, Style
 from preempt.makespan.formulas import preemptive_array
 
 CFG = {"episodes": 4000, "replicates": 60, "confidence": 0.95}
+
+
+@pytest.fixture(scope="module")
+def real_store(mirror: Path, tmp_path_factory: pytest.TempPathFactory) -> Store:
+    """The reactive and preemptive experiments of the real data, from the mirror."""
+    return real_detect_store(mirror, tmp_path_factory.mktemp("real_detect"))
 
 
 def episodes_frame(
@@ -241,9 +254,6 @@ def test_eq1_with_the_authors_statistics_on_a_synthetic_preemptive_set() -> None
 
 
 def test_model_vs_experiment_figure(tmp_path: Path) -> None:
-    from preempt.figures import model_vs_experiment as fig
-    from preempt.figures.style import FigureInputError, Style
-
     held = random_reactive(np.random.default_rng(5))
     mve = versus(held)
     detect = {"bounds": mve.pop("bounds"), "model_vs_experiment": mve}
@@ -269,11 +279,6 @@ def test_identities_on_the_real_data(real_store: Any) -> None:
     """No detector replays the measured reactive mean (101.56 s); Eq. 1 continuous with
     the authors' detector's own statistics reproduces the measured preemptive mean
     (83.40 s) up to the samples each preempted file runs on after its Neg."""
-    from preempt.data.episodes import group_episodes
-    from preempt.detect.confusion import durations
-    from preempt.detect.recorded import reconstruct
-    from preempt.detect.rule import DecisionRule
-
     ids = real_store.ids("reactive")
     eps = group_episodes(real_store.select("reactive"), "samples", 0.02)
     frame = pd.DataFrame(

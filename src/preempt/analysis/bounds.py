@@ -23,20 +23,20 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
+from preempt.analysis import replay
 from preempt.detect.confusion import CELLS, cells
 from preempt.detect.rule import NEG, NONE, POS
-from preempt.makespan.formulas import (
-    PAPER_STEP_S,
-    eq1_printed,
-    eq9_printed,
-    preemptive_array,
-    reactive_array,
-)
+from preempt.makespan.formulas import PAPER_STEP_S
+from preempt.makespan.measured import Eq1Args, eq1_args, eq1_forms, eq9_forms
+
+#: Eq. 1's forms that the bounds report (`preempt.makespan.measured.EQ1_FORMS`)
+FORMS = ("printed", "derived_step1", "derived_step0")
 
 
 def first_window_end_index(
@@ -64,11 +64,7 @@ def oracle_costs(
 
 def reactive_bound(p_s: float, mts_s: float, mtf_s: float) -> dict[str, float]:
     """Eq. 9 as printed and derived (unit step, continuous)."""
-    return {
-        "eq9_printed_s": float(eq9_printed(p_s, 1.0 - p_s, mts_s, mtf_s)),
-        "eq9_derived_step1_s": float(reactive_array(p_s, mts_s, mtf_s, PAPER_STEP_S)),
-        "eq9_derived_step0_s": float(reactive_array(p_s, mts_s, mtf_s, 0.0)),
-    }
+    return {f"eq9_{k}_s": float(v) for k, v in eq9_forms(p_s, mts_s, mtf_s).items()}
 
 
 def recorded_cells(success: np.ndarray, code: np.ndarray) -> dict[str, np.ndarray]:
@@ -84,19 +80,19 @@ def recorded_cells(success: np.ndarray, code: np.ndarray) -> dict[str, np.ndarra
     }
 
 
-def _eq1_forms(
+def _recorded_args(
     r: dict[str, np.ndarray], mts: np.ndarray, mtf: np.ndarray, mtn: np.ndarray
-) -> dict[str, np.ndarray]:
-    """Eq. 1 printed, derived unit step and continuous; Neg rates go in as TN (FN = 0):
-    with `apply_validity=False` both cost MTN and restart, so only their sum matters."""
-    zero = np.zeros_like(r["tp"])
-    args = (r["tp"], zero, r["neg"], r["fp"], r["ncs"], r["ncf"], mts, mtf, mtn)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return {
-            "printed_s": eq1_printed(*args),
-            "derived_step1_s": preemptive_array(*args, step_s=PAPER_STEP_S, apply_validity=False),
-            "derived_step0_s": preemptive_array(*args, step_s=0.0, apply_validity=False),
-        }
+) -> Eq1Args:
+    """Eq. 1's arguments for the authors' detector: Neg rates go in as TN (FN = 0): with
+    `apply_validity=False` both cost MTN and restart, so only their sum matters. MTN is
+    NaN where there was no Neg (its term vanishes: 0 stands in)."""
+    rates = {**r, "fn": np.zeros_like(r["tp"]), "tn": r["neg"]}
+    return eq1_args(rates, mts, mtf, mtn, mtn_if_no_neg_s=0.0)
+
+
+def _eq1_forms(args: Eq1Args) -> dict[str, np.ndarray]:
+    """Eq. 1 printed, derived unit step and continuous (keys `printed_s`, ...)."""
+    return {f"{k}_s": v for k, v in eq1_forms(args, FORMS).items()}
 
 
 def _weighted_mean(w: np.ndarray, mask: np.ndarray, x: np.ndarray) -> np.ndarray:
@@ -115,11 +111,11 @@ def authors_eq1_arrays(
     success = np.asarray(success, dtype=bool)
     mts = _weighted_mean(w, success, dur_s)
     mtf = _weighted_mean(w, cells["fp"] | cells["ncf"], dur_s)
-    # no Neg at all: MTN's term vanishes (rate 0); 0 stands in for the undefined mean
-    mtn = np.nan_to_num(_weighted_mean(w, cells["neg"], np.nan_to_num(decision_s)))
-    mtf = np.nan_to_num(mtf)  # no non-preempted failure: its term vanishes too
-    out = _eq1_forms(rates, mts, mtf, mtn)
-    out["mts_s"], out["mtf_s"], out["mtn_s"] = mts, mtf, mtn
+    mtf = np.nan_to_num(mtf)  # no non-preempted failure: its term vanishes
+    mtn = _weighted_mean(w, cells["neg"], np.nan_to_num(decision_s))  # NaN: no Neg
+    args = _recorded_args(rates, mts, mtf, mtn)
+    out = _eq1_forms(args)
+    out["mts_s"], out["mtf_s"], out["mtn_s"] = mts, mtf, np.asarray(args.mtn_s)
     return out
 
 
@@ -162,19 +158,12 @@ def ours_arrays(
     p_s = (w @ s.astype(np.float64)) / total
     mts = _weighted_mean(w, s, dur_s)
     mtf = _weighted_mean(w, ~s, dur_s)
-    mtn = np.nan_to_num(_weighted_mean(w, np.asarray(code) == NEG, np.nan_to_num(decision_s)))
-    args = (r["tp"], r["fn"], r["tn"], r["fp"], r["ncs"], r["ncf"], mts, mtf, mtn)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        return {
-            "eq9_printed_s": eq9_printed(p_s, 1.0 - p_s, mts, mtf),
-            "eq9_derived_step1_s": reactive_array(p_s, mts, mtf, PAPER_STEP_S),
-            "eq9_derived_step0_s": reactive_array(p_s, mts, mtf, 0.0),
-            "eq1_printed_s": eq1_printed(*args),
-            "eq1_derived_step1_s": preemptive_array(
-                *args, step_s=PAPER_STEP_S, apply_validity=False
-            ),
-            "eq1_derived_step0_s": preemptive_array(*args, step_s=0.0, apply_validity=False),
-        }
+    mtn = _weighted_mean(w, np.asarray(code) == NEG, np.nan_to_num(decision_s))  # NaN: no Neg
+    args = eq1_args(r, mts, mtf, mtn, mtn_if_no_neg_s=0.0)
+    return {
+        **{f"eq9_{k}_s": v for k, v in eq9_forms(p_s, mts, mtf).items()},
+        **{f"eq1_{k}": v for k, v in _eq1_forms(args).items()},
+    }
 
 
 def episode_ratio(w: np.ndarray, cost_s: np.ndarray, ends: np.ndarray) -> np.ndarray:
@@ -203,6 +192,113 @@ def _with_ci(values: np.ndarray, draws: np.ndarray, confidence: float) -> dict[s
     return {"value": _finite(values), "ci_s": interval(draws, confidence)}
 
 
+@dataclass(frozen=True)
+class _Bootstrap:
+    """The resampling of one call: settings, the reactive episodes' weights (B, N) and
+    the attempt columns of our decisions on them."""
+
+    episodes: int
+    replicates: int
+    confidence: float
+    w: np.ndarray
+    one: np.ndarray
+    success: np.ndarray
+    duration_s: np.ndarray
+
+
+def _columns(frame: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(success, code, decision_time_s, duration_s) of a decisions table."""
+    return (
+        frame["success"].to_numpy(bool),
+        frame["code"].to_numpy(),
+        frame["decision_time_s"].to_numpy(float),
+        frame["duration_s"].to_numpy(float),
+    )
+
+
+def _replays(
+    ours: replay.EpisodeAttempts,
+    boot: _Bootstrap,
+    picks: np.ndarray,
+    rng_structure: np.random.Generator,
+    rng_resampled: np.random.Generator,
+) -> tuple[dict[str, Any], float, float]:
+    """Key `replay`, the structure replay's exact mean and its unit-step extra (s)."""
+    structure = replay.replay_structure(
+        ours, boot.episodes, boot.replicates, rng_structure, boot.confidence, picks=picks
+    )
+    resampled = replay.replay_resampled(
+        ours, boot.episodes, boot.replicates, rng_resampled, boot.confidence
+    )
+    n_end = int(ours.ends.sum())
+    step_extra = ours.cost_s.size / n_end * PAPER_STEP_S
+    ratio_draws = episode_ratio(boot.w, ours.cost_s, ours.ends)
+    out = {
+        "chosen": "structure",
+        "structure": structure.as_dict(),
+        "resampled": resampled.as_dict(),
+        "expected_step1_s": structure.expected_s + step_extra,
+        "exact_ratio_ci_s": interval(ratio_draws, boot.confidence),
+        "attempts_per_episode": ours.cost_s.size / n_end,
+        "cut_successes": int(ours.cut_success.sum()),
+    }
+    return out, structure.expected_s, step_extra
+
+
+def _oracle(held: pd.DataFrame, ours: replay.EpisodeAttempts, boot: _Bootstrap) -> dict[str, Any]:
+    """Key `oracle`: failures stopped at their first window's end, with its interval."""
+    s, first = boot.success, held["first_window_end_s"].to_numpy(float)
+    o_cost, o_ends = oracle_costs(s, first, boot.duration_s)
+    oracle = replay.EpisodeAttempts(ours.episode, o_cost, o_ends, np.zeros_like(o_ends))
+    oracle_s = replay.expected_structure(oracle)
+    return {
+        "value": oracle_s,
+        "ci_s": interval(episode_ratio(boot.w, o_cost, o_ends), boot.confidence),
+        "step1_s": oracle_s + ours.cost_s.size / int(o_ends.sum()) * PAPER_STEP_S,
+        "failures_stopped": int((~s & np.isfinite(held["first_window_end_s"])).sum()),
+        "failures_without_window": int((~s & ~np.isfinite(held["first_window_end_s"])).sum()),
+    }
+
+
+def _authors(
+    recorded: pd.DataFrame, boot: _Bootstrap, rng_rec: np.random.Generator
+) -> dict[str, Any]:
+    """Key `eq1_authors`: Eq. 1 with the authors' detector, its intervals, and the same
+    rates and MTN with the reactive attempts' MTS / MTF (a transfer)."""
+    rec_ep = int(recorded["episode"].max()) + 1 if len(recorded) else 0
+    rs, rcode, rt, rdur = _columns(recorded)
+    authors = authors_eq1(recorded, rec_ep)
+    authors_ci: dict[str, Any] = {}
+    reactive_times: dict[str, Any] = {}
+    if rec_ep:
+        rpicks = rng_rec.integers(0, rec_ep, size=(boot.replicates, rec_ep))
+        rw = replay.episode_weights(recorded["episode"].to_numpy(np.int64), rpicks)
+        adraws = authors_eq1_arrays(rw, rs, rcode, rt, rdur)
+        authors_ci = {
+            k: interval(adraws[k], boot.confidence)
+            for k in ("printed_s", "derived_step1_s", "derived_step0_s")
+        }
+        cells = recorded_cells(rs, rcode)
+        rates_p = {k: np.array([float(v.mean())]) for k, v in cells.items()}
+        rates_b = {k: (rw @ v.astype(np.float64)) / rw.sum(axis=1) for k, v in cells.items()}
+        s, dur = boot.success, boot.duration_s
+        point = _recorded_args(
+            rates_p,
+            _weighted_mean(boot.one, s, dur),
+            np.nan_to_num(_weighted_mean(boot.one, ~s, dur)),
+            np.array([authors["mtn_s"]], dtype=np.float64),
+        )
+        draws = _recorded_args(
+            rates_b,
+            _weighted_mean(boot.w, s, dur),
+            np.nan_to_num(_weighted_mean(boot.w, ~s, dur)),
+            adraws["mtn_s"],
+        )
+        tp, tb = _eq1_forms(point), _eq1_forms(draws)
+        reactive_times = {k: _with_ci(tp[k][0], tb[k], boot.confidence) for k in tp}
+    return {**authors, "ci_s": authors_ci, "with_reactive_mts_mtf": reactive_times}
+
+
 def model_vs_experiment(
     held: pd.DataFrame,
     recorded: pd.DataFrame,
@@ -219,76 +315,31 @@ def model_vs_experiment(
     `replay_cfg["replicates"]` resamples of episodes (reactive and preemptive resampled
     independently; replicate b of one pairs with replicate b of the other).
     """
-    from preempt.detect import replay
-
-    episodes = int(replay_cfg["episodes"])
     replicates = int(replay_cfg["replicates"])
-    confidence = float(replay_cfg["confidence"])
     ss = np.random.SeedSequence([int(seed), 5])
     rng_picks, rng_structure, rng_resampled, rng_rec = (
         np.random.default_rng(child) for child in ss.spawn(4)
     )
-
     ours = replay.from_frame(held)
     n_ep = ours.n_episodes
     picks = rng_picks.integers(0, n_ep, size=(replicates, n_ep))
-    w = replay.episode_weights(ours.episode, picks)
-    one = np.ones((1, ours.episode.size))
-    s = held["success"].to_numpy(bool)
-    code = held["code"].to_numpy()
-    t = held["decision_time_s"].to_numpy(float)
-    dur = held["duration_s"].to_numpy(float)
-
-    point = ours_arrays(one, s, code, t, dur)
-    draws = ours_arrays(w, s, code, t, dur)
-    pred = {k: _with_ci(point[k][0], draws[k], confidence) for k in point}
-
-    structure = replay.replay_structure(
-        ours, episodes, replicates, rng_structure, confidence, picks=picks
+    s, code, t, dur = _columns(held)
+    boot = _Bootstrap(
+        episodes=int(replay_cfg["episodes"]),
+        replicates=replicates,
+        confidence=float(replay_cfg["confidence"]),
+        w=replay.episode_weights(ours.episode, picks),
+        one=np.ones((1, ours.episode.size)),
+        success=s,
+        duration_s=dur,
     )
-    resampled = replay.replay_resampled(ours, episodes, replicates, rng_resampled, confidence)
-    ratio_draws = episode_ratio(w, ours.cost_s, ours.ends)
-    n_end = int(ours.ends.sum())
-    step_extra = ours.cost_s.size / n_end * PAPER_STEP_S
-
-    o_cost, o_ends = oracle_costs(s, held["first_window_end_s"].to_numpy(float), dur)
-    oracle = replay.EpisodeAttempts(ours.episode, o_cost, o_ends, np.zeros_like(o_ends))
-    oracle_s = replay.expected_structure(oracle)
-    oracle_draws = episode_ratio(w, o_cost, o_ends)
+    point = ours_arrays(boot.one, s, code, t, dur)
+    draws = ours_arrays(boot.w, s, code, t, dur)
+    pred = {k: _with_ci(point[k][0], draws[k], boot.confidence) for k in point}
+    replayed, ours_s, step_extra = _replays(ours, boot, picks, rng_structure, rng_resampled)
+    oracle = _oracle(held, ours, boot)
+    authors = _authors(recorded, boot, rng_rec)
     reactive_s = float(dur.sum() / n_ep)  # nothing preempted: the measured reactive mean
-
-    rec_ep = int(recorded["episode"].max()) + 1 if len(recorded) else 0
-    rs = recorded["success"].to_numpy(bool)
-    rcode = recorded["code"].to_numpy()
-    rt = recorded["decision_time_s"].to_numpy(float)
-    rdur = recorded["duration_s"].to_numpy(float)
-    authors = authors_eq1(recorded, rec_ep)
-    authors_ci: dict[str, Any] = {}
-    reactive_times: dict[str, Any] = {}
-    if rec_ep:
-        rpicks = rng_rec.integers(0, rec_ep, size=(replicates, rec_ep))
-        rw = replay.episode_weights(recorded["episode"].to_numpy(np.int64), rpicks)
-        adraws = authors_eq1_arrays(rw, rs, rcode, rt, rdur)
-        authors_ci = {
-            k: interval(adraws[k], confidence)
-            for k in ("printed_s", "derived_step1_s", "derived_step0_s")
-        }
-        # the same rates and MTN with the reactive attempts' MTS / MTF (a transfer)
-        cells = recorded_cells(rs, rcode)
-        rates_p = {k: np.array([float(v.mean())]) for k, v in cells.items()}
-        rates_b = {k: (rw @ v.astype(np.float64)) / rw.sum(axis=1) for k, v in cells.items()}
-        mtn_p = np.array([authors["mtn_s"] or 0.0])
-        tp = _eq1_forms(
-            rates_p, _weighted_mean(one, s, dur), np.nan_to_num(_weighted_mean(one, ~s, dur)), mtn_p
-        )
-        tb = _eq1_forms(
-            rates_b,
-            _weighted_mean(w, s, dur),
-            np.nan_to_num(_weighted_mean(w, ~s, dur)),
-            adraws["mtn_s"],
-        )
-        reactive_times = {k: _with_ci(tp[k][0], tb[k], confidence) for k in tp}
-
     return {
         "conventions": (
             "continuous time (sum of attempt times) unless a key says step1 (the paper's "
@@ -296,8 +347,8 @@ def model_vs_experiment(
         ),
         "bootstrap": {
             "replicates": replicates,
-            "episodes_per_replicate": episodes,
-            "confidence": confidence,
+            "episodes_per_replicate": boot.episodes,
+            "confidence": boot.confidence,
             "unit": "episodes (reactive and preemptive resampled independently)",
             "seed": int(seed),
         },
@@ -305,36 +356,18 @@ def model_vs_experiment(
         "measured_reactive_from_attempts_s": reactive_s,
         "eq9": {k.removeprefix("eq9_"): v for k, v in pred.items() if k.startswith("eq9_")},
         "eq1_ours": {k.removeprefix("eq1_"): v for k, v in pred.items() if k.startswith("eq1_")},
-        "replay": {
-            "chosen": "structure",
-            "structure": structure.as_dict(),
-            "resampled": resampled.as_dict(),
-            "expected_step1_s": structure.expected_s + step_extra,
-            "exact_ratio_ci_s": interval(ratio_draws, confidence),
-            "attempts_per_episode": ours.cost_s.size / n_end,
-            "cut_successes": int(ours.cut_success.sum()),
-        },
-        "oracle": {
-            "value": oracle_s,
-            "ci_s": interval(oracle_draws, confidence),
-            "step1_s": oracle_s + ours.cost_s.size / int(o_ends.sum()) * PAPER_STEP_S,
-            "failures_stopped": int((~s & np.isfinite(held["first_window_end_s"])).sum()),
-            "failures_without_window": int((~s & ~np.isfinite(held["first_window_end_s"])).sum()),
-        },
-        "eq1_authors": {
-            **authors,
-            "ci_s": authors_ci,
-            "with_reactive_mts_mtf": reactive_times,
-        },
+        "replay": replayed,
+        "oracle": oracle,
+        "eq1_authors": authors,
         "bounds": {
             "reactive_s": reactive_s,
-            "oracle_s": oracle_s,
-            "ours_paper_rule_s": structure.expected_s,
+            "oracle_s": oracle["value"],
+            "ours_paper_rule_s": ours_s,
             "authors_measured_s": measured.get("preemptive_s"),
             "authors_eq1_s": authors.get("derived_step0_s"),
             "reactive_step1_s": _finite(point["eq9_derived_step1_s"][0]),
-            "oracle_step1_s": oracle_s + ours.cost_s.size / int(o_ends.sum()) * PAPER_STEP_S,
-            "ours_paper_rule_step1_s": structure.expected_s + step_extra,
+            "oracle_step1_s": oracle["step1_s"],
+            "ours_paper_rule_step1_s": ours_s + step_extra,
             "time": "continuous (sum of attempt times, the measured makespan's convention); "
             "*_step1_s add the paper's 1 s per attempt",
         },

@@ -5,9 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from preempt.detect.confusion import Confusion
-from preempt.detect.rule import NEG, NONE, POS, first_crossings
-from preempt.detect.select import (
+from preempt.analysis.select import (
     INFEASIBLE,
     Traces,
     cross_validate,
@@ -16,8 +14,10 @@ from preempt.detect.select import (
     grid_makespan,
     threshold_grid,
 )
-from preempt.detect.stage import eq1_prediction
+from preempt.detect.confusion import Confusion
+from preempt.detect.rule import NEG, NONE, POS, first_crossings
 from preempt.makespan.formulas import preemptive_array
+from preempt.makespan.measured import eq1_prediction
 
 
 def make_traces(traces: list[np.ndarray], success: list[bool], durations: list[float]) -> Traces:
@@ -81,7 +81,7 @@ def test_grid_makespan_equals_eq1_from_the_confusion_matrix() -> None:
             conf = Confusion.from_decisions(
                 tr.success, grid.code[d, t], grid.time_s[d, t], tr.duration_s
             )
-            ref = eq1_prediction(conf)["derived_step1_s"]
+            ref = eq1_prediction(conf.eq1_args(mtn_if_no_neg_s=0.0))["derived_step1_s"]
             assert ref is not None
             assert surface[d, t] == pytest.approx(ref, rel=1e-12)
 

@@ -1,4 +1,5 @@
-"""The zoo end to end on a tiny store: zoo_train, then the zoo stage and its outputs."""
+"""The zoo end to end on a tiny store: zoo_train, then the zoo stage, its outputs and the
+rows the report builds from its metrics."""
 
 from __future__ import annotations
 
@@ -8,11 +9,18 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from builders import tiny_store
 
 from preempt import config
 from preempt.cli import main
 from preempt.data.store import Store
-from preempt.results import Fragment
+from preempt.detect.confusion import Confusion
+from preempt.detect.offline import decide
+from preempt.detect.rule import DecisionRule
+from preempt.detect.scorer import load_scorer
+from preempt.figures.style import Style
+from preempt.figures.threshold import draw
+from preempt.report import zoo as report
 
 OVERRIDES = [
     "zoo=ci",
@@ -24,6 +32,14 @@ OVERRIDES = [
     "train.trainer.limit_train_batches=2",
     "zoo.models=[paper_fcn,khanna_fcn,minirocket]",
 ]
+
+
+@pytest.fixture(scope="module")
+def store_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A tiny store with a learnable cue, saved to disk."""
+    path = tmp_path_factory.mktemp("zoo_store") / "store"
+    tiny_store({"training": 20, "reactive": 8}, min_len=420).save(path)
+    return path
 
 
 @pytest.fixture(scope="module")
@@ -41,7 +57,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     assert (root / "zoo" / "minirocket" / "model.npz").is_file()
     assert (root / "zoo" / "khanna_fcn" / "model.pt").is_file()
     out = ["--out", str(root / "zoo.json"), "--table", str(root / "zoo.csv")]
-    out += ["--curves", str(root / "curves.json"), "--results", str(root / "frag.json")]
+    out += ["--curves", str(root / "curves.json")]
     stats = ["--experiment-stats", str(root / "missing.json")]  # measured makespan optional
     zoo = ["zoo", *p, "--train-model", str(root / "models"), "--zoo-dir", str(root / "zoo")]
     assert main([*zoo, *stats, *out]) == 0
@@ -62,7 +78,7 @@ def test_zoo_outputs(run_dir: Path) -> None:
         assert entry["decision_period"] == (50 if name == "minirocket" else 1)
     scored = [float(r["training_score_s"]) for r in rows if r["training_score_s"]]
     assert metrics["best"]["training_score_s"] == pytest.approx(min(scored))
-    frag = Fragment.read(run_dir / "frag.json")
+    frag = report.fragment({"zoo": metrics}, {})
     ids = [r.id for r in frag.rows]
     assert ids == [
         "best_detector",
@@ -78,11 +94,6 @@ def test_zoo_outputs(run_dir: Path) -> None:
 
 def test_paper_rule_equals_the_detect_stage(run_dir: Path, store_dir: Path) -> None:
     """The zoo's paper-rule numbers are what the detector's offline path gives."""
-    from preempt.detect.confusion import Confusion
-    from preempt.detect.offline import decide
-    from preempt.detect.rule import DecisionRule
-    from preempt.detect.scorer import load_scorer
-
     params = config.load_params(run_dir / "params.yaml")
     store = Store.load(store_dir)
     rule = DecisionRule.from_params(params["detect"], window=350)
@@ -96,9 +107,6 @@ def test_paper_rule_equals_the_detect_stage(run_dir: Path, store_dir: Path) -> N
 
 
 def test_figure_draws_from_the_zoo_curves(run_dir: Path, tmp_path: Path) -> None:
-    from preempt.figures.style import Style
-    from preempt.figures.threshold import draw
-
     detect = tmp_path / "detect.json"
     detect.write_text(json.dumps({"bounds": {"reactive_s": 100.0, "oracle_s": 40.0}}))
     written = draw(

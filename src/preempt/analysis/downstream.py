@@ -16,7 +16,7 @@ Eq. 1's predicted preemptive makespan in the form of results row
 `eq1_predicted_preemptive_s` (the derived chain, unit step, `apply_validity=False`),
 beside the reactive makespan of the same attempts (derived Eq. 9, unit step) and the
 saving. The decisions and bookkeeping are `preempt.detect`'s (offline evaluation,
-confusion), the formulas `preempt.makespan.formulas`'; this module only glues them.
+confusion), the forms `preempt.makespan.measured`'s; this module only glues them.
 """
 
 from __future__ import annotations
@@ -27,6 +27,11 @@ from typing import Any
 import numpy as np
 
 from preempt.columns import OUTCOMES as CELLS
+from preempt.detect.confusion import Confusion
+from preempt.detect.offline import decide
+from preempt.detect.rule import DecisionRule
+from preempt.detect.scorer import TorchScorer
+from preempt.makespan.measured import eq1_prediction, eq9_forms, positive
 
 log = logging.getLogger(__name__)
 
@@ -44,40 +49,26 @@ KEYS = (
 
 def scorer_of(lit: Any) -> Any:
     """The trained LightningModule as a `preempt.detect` scorer (normalisation included)."""
-    from preempt.detect.scorer import TorchScorer
-
     mean = lit.channel_mean.detach().flatten().cpu().numpy()
     std = lit.channel_std.detach().flatten().cpu().numpy()
     return TorchScorer(lit.model, mean, std)
 
 
-def makespans(conf: Any) -> dict[str, float | None]:
+def makespans(conf: Confusion) -> dict[str, float | None]:
     """Eq. 1 (derived, unit step, no validity rule) and Eq. 9 (derived, unit step) from a
-    `preempt.detect.confusion.Confusion`; None where undefined (no success, no failure)."""
-    from preempt.makespan.formulas import PAPER_STEP_S, preemptive_array, reactive_array
-
-    if conf.mts_s is None or conf.mtf_s is None:
+    confusion matrix; None where undefined (no success, no failure)."""
+    args = conf.eq1_args(mtn_if_no_neg_s=0.0)  # no Neg at all: its terms vanish
+    if args is None:
         return {"eq1_preemptive_s": None, "eq9_reactive_s": None, "eq1_saving_pct": None}
     r = conf.rates
-    mtn = conf.mtn_s if conf.mtn_s is not None else 0.0  # no Neg at all: its terms vanish
-    with np.errstate(divide="ignore", invalid="ignore"):
-        pre = float(
-            preemptive_array(
-                *(r[c] for c in CELLS),
-                conf.mts_s,
-                conf.mtf_s,
-                mtn,
-                step_s=PAPER_STEP_S,
-                apply_validity=False,
-            )
-        )
-        rea = float(reactive_array(r["tp"] + r["fn"] + r["ncs"], conf.mts_s, conf.mtf_s))
-    pre_ok = np.isfinite(pre) and pre > 0
-    rea_ok = np.isfinite(rea) and rea > 0
+    pre = eq1_prediction(args)["derived_step1_s"]
+    eq9 = eq9_forms(r["tp"] + r["fn"] + r["ncs"], conf.mts_s, conf.mtf_s, ["derived_step1"])
+    rea = positive(eq9["derived_step1"])
+    both = pre is not None and rea is not None
     return {
-        "eq1_preemptive_s": pre if pre_ok else None,
-        "eq9_reactive_s": rea if rea_ok else None,
-        "eq1_saving_pct": 100.0 * (rea - pre) / rea if pre_ok and rea_ok else None,
+        "eq1_preemptive_s": pre,
+        "eq9_reactive_s": rea,
+        "eq1_saving_pct": 100.0 * (rea - pre) / rea if both else None,  # type: ignore[operator]
     }
 
 
@@ -85,10 +76,6 @@ def evaluate_set(
     params: dict[str, Any], store: Any, scorer: Any, attempt_ids: np.ndarray, prefix: str
 ) -> dict[str, Any]:
     """Rule decisions on `attempt_ids` -> flat `<prefix>detect_*` / `<prefix>eq1_*` metrics."""
-    from preempt.detect.confusion import Confusion
-    from preempt.detect.offline import decide
-    from preempt.detect.rule import DecisionRule
-
     rule = DecisionRule.from_params(params["detect"], window=int(params["data"]["window"]))
     time_source = str(params["stats"]["time_source"])
     dt = float(params["data"]["sample_period_s"])
@@ -114,8 +101,8 @@ def evaluate(
     Models that validate on strided windows (the recurrent and transformer rivals) are
     skipped: the rule needs every stride-1 window, which they do not compute cheaply.
     """
-    cfg = params["train"].get("downstream") or {}
-    stride = int(params["model"].get("val_stride", 1) or 1)
+    cfg = params["train"]["downstream"]
+    stride = int(params["model"]["val_stride"])
     if stride != 1:
         log.info(
             "downstream: %s validates at stride %d; rule not run", params["model"]["name"], stride
@@ -127,10 +114,10 @@ def evaluate(
         "detect_threshold": float(det["threshold"]),
         "detect_inclusive": bool(det["inclusive"]),
     }
-    if cfg.get("validation", True):
+    if cfg["validation"]:
         out |= evaluate_set(params, store, scorer, val_attempt_ids, "val_")
-    if cfg.get("test", True):
-        experiment = str(det.get("experiment", "reactive"))
+    if cfg["test"]:
+        experiment = str(det["experiment"])
         out["test_experiment"] = experiment  # held out: never used for training or selection
         out |= evaluate_set(params, store, scorer, store.ids(experiment), "test_")
     log.info(

@@ -1,0 +1,85 @@
+"""Stage `detect`: the paper's early-failure rule on held-out attempts, Eq. 1 from it.
+
+Runs the trained detector (`--model`, the train stage's export) with the rule of
+params `detect` on the reactive experiment (never used for training or model
+selection), in-sample on the training experiment, and reconstructs the authors'
+recorded detector on the preemptive one (`preempt.analysis.detect`); Eq. 1 from our
+confusion matrix against the measured preemptive makespan (`--experiment-stats`), the
+counterfactual replay, the bounds and the bootstrap intervals. Writes the metrics
+(`--out`), the per-attempt decisions (`--decisions`, CSV) and, with
+`--operating-point`, the predictor's operating point that `preempt makespan` reads.
+Without --model only the authors' detector is reconstructed. The report stage turns
+the metrics into rows (`preempt.report.detect`).
+
+Example:
+  preempt detect --store data/store --model models/model.pt --params params.yaml \\
+      --experiment-stats metrics/experiment_stats.json --out metrics/detect.json \\
+      --decisions metrics/detect_decisions.csv
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from preempt import config, io
+from preempt.analysis.detect import evaluate
+from preempt.analysis.measured import json_safe, measured_makespans, measured_preemptive, read_stats
+from preempt.data.store import Store
+from preempt.detect.scorer import load_scorer
+from preempt.stages import add_paths
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_paths(
+        parser,
+        {
+            "--experiment-stats": "measured makespans (stage experiment_stats); absent: "
+            "Eq. 1's error is not computed",
+            "--out": "metrics JSON to write",
+            "--decisions": "per-attempt decisions table (CSV) to write",
+        },
+    )
+    parser.add_argument(
+        "--model", type=Path, default=None, help="model.pt from `preempt train` (or its folder)"
+    )
+    parser.add_argument(
+        "--operating-point",
+        type=Path,
+        default=None,
+        help="also write the predictor's operating point (makespan --operating-point JSON)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    params = config.load_params(args.params)
+    store = Store.load(args.store)
+    scorer = load_scorer(args.model) if args.model is not None else None
+    if scorer is None:
+        log.warning("no --model: only the authors' recorded detector is reconstructed")
+    stats = read_stats(args.experiment_stats)
+    metrics, decisions = evaluate(
+        params,
+        store,
+        scorer,
+        measured_preemptive(stats, str(args.experiment_stats)),
+        measured_makespans(stats),
+        progress=not args.no_progress,
+    )
+    io.write_json(args.out, json_safe(metrics))
+    with io.atomic_path(args.decisions) as tmp:
+        decisions.to_csv(tmp, index=False)
+    if args.operating_point is not None:
+        op = metrics.get("operating_point")
+        if op is None:
+            raise SystemExit(
+                f"{args.operating_point}: no operating point (needs --model, and successes "
+                "and failures in the held-out experiment)"
+            )
+        io.write_json(args.operating_point, op)
+    log.info("wrote %s, %s", args.out, args.decisions)
+    return 0

@@ -1,0 +1,104 @@
+"""Stage `zoo`: every model of the zoo through one protocol; the best detector.
+
+Per model (params `zoo.models`; `zoo.from_train_stage` from the train stage's export
+`--train-model`, the others from `--zoo-dir`/NAME, stage `zoo_train@NAME`): the paper's
+rule and the rule chosen by cross-validated Eq. 1 makespan on the training experiment's
+validation split (`preempt.analysis.zoo`), each reported once on the reactive
+verification set. The best detector is chosen by its training score only (the CV
+estimate for a selected rule, the validation makespan for the paper's fixed rule); the
+verification set never takes part in a choice.
+
+Writes `--out` (per model and rule: confusion, MTN/MTP, Eq. 1 on both sets), `--table`
+(CSV, one row per model and rule) and `--curves` (makespan against threshold, for
+fig_threshold). The report stage turns the metrics into rows (`preempt.report.zoo`).
+
+Example:
+  preempt zoo --store data/store --params params.yaml --train-model models \\
+      --zoo-dir models_zoo --experiment-stats metrics/experiment_stats.json \\
+      --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import time
+from typing import Any
+
+import pandas as pd
+
+from preempt import config, io
+from preempt.analysis.measured import measured_preemptive, read_stats
+from preempt.analysis.zoo import evaluate_model, summarize, verification_ids
+from preempt.analysis.zoo_table import CSV_COLUMNS
+from preempt.data.store import Store
+from preempt.detect.scorer import load_scorer
+from preempt.stages import add_paths
+from preempt.training.zoo_params import model_params
+
+log = logging.getLogger(__name__)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    add_paths(
+        parser,
+        {
+            "--train-model": "the train stage's export folder",
+            "--zoo-dir": "the zoo_train exports (one NAME/ each)",
+            "--experiment-stats": "measured preemptive makespan (stage experiment_stats); "
+            "absent: not compared",
+            "--out": "metrics JSON to write",
+            "--table": "CSV table to write",
+            "--curves": "fig_threshold's data (JSON) to write",
+        },
+    )
+    parser.add_argument(
+        "--models", nargs="*", default=None, help="only these zoo models (default zoo.models)"
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def _evaluate(
+    name: str, params: dict[str, Any], store: Store, ver_ids: Any, args: argparse.Namespace
+) -> dict[str, Any]:
+    """One model's entry, its export found by the zoo's rule (see the module docstring)."""
+    t0 = time.perf_counter()
+    if name == config.section(params, "zoo", "from_train_stage"):
+        eff, path = params, args.train_model
+        trained = str(params["model"]["name"])
+        if trained != name:
+            log.warning("the train stage's model is %s, not %s: reported as such", trained, name)
+            name = trained
+    else:
+        eff, path = model_params(params, name), args.zoo_dir / name
+    scorer = load_scorer(path)
+    entry = evaluate_model(name, scorer, store, eff, ver_ids, progress=not args.no_progress)
+    entry["source"] = str(path)
+    entry["wall_s"]["total"] = time.perf_counter() - t0
+    return entry
+
+
+def run(args: argparse.Namespace) -> int:
+    params = config.load_params(args.params)
+    names = list(args.models) if args.models else list(config.section(params, "zoo", "models"))
+    store = Store.load(args.store)
+    ver_ids = verification_ids(store, params)
+    measured = measured_preemptive(read_stats(args.experiment_stats), str(args.experiment_stats))
+    entries = [_evaluate(name, params, store, ver_ids, args) for name in names]
+    metrics, curves, rows = summarize(entries, params, int(ver_ids.size), measured)
+    io.write_json(args.out, metrics)
+    io.write_json(args.curves, curves)
+    with io.atomic_path(args.table) as tmp:
+        pd.DataFrame(rows, columns=list(CSV_COLUMNS)).to_csv(tmp, index=False)
+    best = metrics["best"]
+    log.info(
+        "zoo: best %s (%s rule): training %s s, verification %s s; wrote %s, %s, %s",
+        best and best["model"],
+        best and best["rule"],
+        best and best["training_score_s"],
+        best and best["verification_eq1_s"],
+        args.out,
+        args.table,
+        args.curves,
+    )
+    return 0
