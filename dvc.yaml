@@ -246,17 +246,44 @@ stages:
   # the held-out reactive experiment (and in-sample on training); the authors' recorded
   # detector reconstructed on the preemptive one; Eq. 1 from our confusion matrix.
   detect:
-    cmd: preempt detect --store ${dataset.store} --model models/model.pt
+    cmd: preempt detect --store ${dataset.store} --model models/model.pt --params params.yaml
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json
-      --results metrics/results/detect.json --decisions metrics/detect_decisions.csv
+      --decisions metrics/detect_decisions.csv
       --operating-point metrics/detect_operating_point.json --no-progress
     deps:
       - ${dataset.store}
       - models
       - metrics/experiment_stats.json
-      - src/preempt/detect
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/detect.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/bounds.py
+      - src/preempt/analysis/detect.py
+      - src/preempt/analysis/measured.py
+      - src/preempt/analysis/replay.py
+      # MTS / MTF: attempt durations and episodes (preempt.data.episodes)
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/recorded.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/makespan/__init__.py
       - src/preempt/makespan/formulas.py
-      - src/preempt/paper.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
+      - src/preempt/models
     params:
       - detect
       - data.window
@@ -267,8 +294,6 @@ stages:
       - metrics/detect.json:
           cache: false
     outs:
-      - metrics/results/detect.json:
-          cache: false
       - metrics/detect_decisions.csv:
           cache: false
       - metrics/detect_operating_point.json:
@@ -340,10 +365,10 @@ stages:
             cache: false
 
   zoo:
-    cmd: preempt zoo --store ${dataset.store} --train-model models --zoo-dir models_zoo
-      --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json
-      --table metrics/zoo.csv --curves metrics/zoo_curves.json
-      --results metrics/results/zoo.json --no-progress
+    cmd: preempt zoo --store ${dataset.store} --params params.yaml --train-model models
+      --zoo-dir models_zoo --experiment-stats metrics/experiment_stats.json
+      --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
+      --no-progress
     deps:
       - ${dataset.store}
       - models
@@ -353,13 +378,37 @@ stages:
       - models_zoo/minirocket
       - conf/model
       - metrics/experiment_stats.json
-      - src/preempt/zoo
-      - src/preempt/detect
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/zoo.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/measured.py
+      - src/preempt/analysis/select.py
+      - src/preempt/analysis/zoo.py
+      - src/preempt/analysis/zoo_table.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
       - src/preempt/models
+      - src/preempt/training/__init__.py
       - src/preempt/training/data.py
       - src/preempt/training/zoo_params.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/paper.py
     params:
       - zoo
       - detect
@@ -376,8 +425,6 @@ stages:
       - metrics/zoo.csv:
           cache: false
       - metrics/zoo_curves.json:
-          cache: false
-      - metrics/results/zoo.json:
           cache: false
 
   sim_calibration:
@@ -566,10 +613,10 @@ stages:
     cmd: preempt report --input experiment_stats=metrics/experiment_stats.json
       --input ablation_summary=metrics/ablation/summary.json
       --input ablation_comparison=metrics/ablation/comparison.json
+      --input detect=metrics/detect.json --input zoo=metrics/zoo.json
       --input sim_calibration=metrics/sim/calibration.json
       --input sim_closed_loop=metrics/sim/closed_loop.json
-      metrics/results/makespan.json
-      metrics/results/detect.json metrics/results/zoo.json --params params.yaml
+      metrics/results/makespan.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
@@ -577,8 +624,8 @@ stages:
       - metrics/ablation/summary.json
       - metrics/ablation/comparison.json
       - metrics/results/makespan.json
-      - metrics/results/detect.json
-      - metrics/results/zoo.json
+      - metrics/detect.json
+      - metrics/zoo.json
       - metrics/sim/calibration.json
       - metrics/sim/closed_loop.json
       - src/preempt/__init__.py
@@ -592,6 +639,10 @@ stages:
       - src/preempt/report
       - src/preempt/results.py
       - src/preempt/paper.py
+      # the zoo's table rows (preempt.analysis.zoo_table), the outcome names
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/zoo_table.py
+      - src/preempt/columns.py
       # row fcn_parameters: the paper's FCN built by the model registry, as train builds it
       - conf/model/paper_fcn.yaml
       - src/preempt/models

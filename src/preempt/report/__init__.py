@@ -12,13 +12,23 @@ from __future__ import annotations
 
 from types import ModuleType
 
-from preempt.report import ablation, experiment_stats, sim_calibration, sim_closed_loop, train
+from preempt.report import (
+    ablation,
+    detect,
+    experiment_stats,
+    sim_calibration,
+    sim_closed_loop,
+    train,
+    zoo,
+)
 
 #: the builder modules, in the order of the results table
 SECTIONS: tuple[ModuleType, ...] = (
     experiment_stats,
     train,
     ablation,
+    detect,
+    zoo,
     sim_calibration,
     sim_closed_loop,
 )
