@@ -37,7 +37,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "detect": ("preempt.stages.detect", "stage: early failure detection; Eq. 1 from its confusion"),
     "zoo_train": ("preempt.stages.zoo_train", "stage: train one zoo model with its budget"),
     "zoo": ("preempt.stages.zoo", "stage: every zoo model, paper and CV-selected rules; the best"),
-    "makespan": ("preempt.makespan.command", "makespan model: calculator, decision, stage"),
+    "makespan": ("preempt.stages.makespan", "makespan model: calculator, decision, stage"),
     "report": ("preempt.stages.report", "stage: merge results fragments into results.json/.md"),
     "sim_calibration": (
         "preempt.stages.sim_calibration",

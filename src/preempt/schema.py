@@ -146,6 +146,35 @@ class Detect:
 
 
 @dataclass
+class PredictorPlaceholder:
+    """`makespan.predictor_placeholder`: an ASSUMED predictor (conditional rates, MTN)."""
+
+    source: str = MISSING
+    mtn_s: float = MISSING
+    pos_given_success: float = MISSING
+    neg_given_success: float = MISSING
+    neg_given_failure: float = MISSING
+    pos_given_failure: float = MISSING
+
+
+@dataclass
+class MakespanSweep:
+    points: int = MISSING
+    time_factor: float = MISSING
+    parameters: list[str] = MISSING
+
+
+@dataclass
+class Makespan:
+    step_s: float = MISSING
+    seed: int = MISSING
+    apply_validity: bool = MISSING
+    simulate_episodes: int = MISSING
+    predictor_placeholder: PredictorPlaceholder = MISSING
+    sweep: MakespanSweep = MISSING
+
+
+@dataclass
 class Dataset:
     name: str = MISSING
     raw: str = MISSING
@@ -164,7 +193,7 @@ class Params:
     train: Train = MISSING
     detect: Detect = MISSING
     zoo: dict[str, Any] = MISSING
-    makespan: dict[str, Any] = MISSING
+    makespan: Makespan = MISSING
     sim: dict[str, Any] = MISSING
     figures: dict[str, Any] = MISSING
     dataset: Dataset = MISSING

@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from preempt.cli import main
+from preempt.paths import PROJECT_ROOT
 
 PRE = [
     "--p-tp", "0.3", "--p-fn", "0.05", "--p-tn", "0.25", "--p-fp", "0.05",
@@ -94,16 +95,45 @@ def test_graph_and_derive(tmp_path: Path, capsys) -> None:
 
 
 def test_stage_via_cli(tmp_path: Path, stats_file: Path) -> None:
-    from preempt.paths import PROJECT_ROOT
-
     argv = [
         "makespan", "stage", "--stats", str(stats_file),
         "--params", str(PROJECT_ROOT / "params.yaml"),
-        "--fragment", str(tmp_path / "f.json"), "--metrics", str(tmp_path / "m.json"),
-        "--sweep", str(tmp_path / "s.csv"),
+        "--metrics", str(tmp_path / "m.json"), "--sweep", str(tmp_path / "s.csv"),
     ]  # fmt: skip
-    assert main(argv) == 0
+    assert main([*argv, "--placeholder-predictor"]) == 0
     assert (tmp_path / "s.csv").stat().st_size > 0
+    assert json.loads((tmp_path / "m.json").read_text())["operating_point"][
+        "predictor_is_placeholder"
+    ]
+
+
+@pytest.mark.parametrize("drop", ["--stats", "--params", "--metrics", "--sweep"])
+def test_stage_paths_are_required(drop: str, tmp_path: Path, capsys) -> None:
+    argv = [
+        "makespan", "stage", "--stats", "s.json", "--params", "p.yaml",
+        "--metrics", "m.json", "--sweep", "s.csv", "--placeholder-predictor",
+    ]  # fmt: skip
+    i = argv.index(drop)
+    with pytest.raises(SystemExit) as exc:
+        main(argv[:i] + argv[i + 2 :])
+    assert exc.value.code == 2
+    assert f"the following arguments are required: {drop}" in capsys.readouterr().err
+
+
+def test_stage_needs_a_predictor_named(tmp_path: Path, stats_file: Path, capsys) -> None:
+    argv = [
+        "makespan", "stage", "--stats", str(stats_file),
+        "--params", str(PROJECT_ROOT / "params.yaml"),
+        "--metrics", str(tmp_path / "m.json"), "--sweep", str(tmp_path / "s.csv"),
+    ]  # fmt: skip
+    for extra in ([], ["--placeholder-predictor", "--operating-point", "op.json"]):
+        with pytest.raises(SystemExit) as exc:
+            main([*argv, *extra])
+        assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "one of the arguments --operating-point --placeholder-predictor is required" in err
+    assert "not allowed with argument" in err
+    assert not (tmp_path / "m.json").exists()
 
 
 @pytest.mark.parametrize(
@@ -113,4 +143,6 @@ def test_help_everywhere(sub: str, capsys) -> None:
     with pytest.raises(SystemExit) as exc:
         main(["makespan", sub, "--help"])
     assert exc.value.code == 0
-    assert "usage" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "usage" in out
+    assert f"Example:\n  preempt makespan {sub} " in out  # each subcommand shows one

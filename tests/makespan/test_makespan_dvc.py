@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from pipeline_copy import copy_project, run_dvc
 
-from preempt.results import Fragment
+from preempt.report.makespan import fragment
 
 
 @pytest.mark.slow
@@ -18,9 +18,10 @@ def test_dvc_repro_makespan(tmp_path: Path, stats_file: Path) -> None:
     (repo / "metrics" / "experiment_stats.json").write_text(stats_file.read_text())
     result = run_dvc(repo, "repro", "--single-item", "makespan", timeout=300)
     assert result.returncode == 0, result.stdout + result.stderr
-    rows = {r.id for r in Fragment.read(repo / "metrics/results/makespan.json").rows}
-    assert "eq9_error_pct" in rows
     metrics = json.loads((repo / "metrics" / "makespan.json").read_text())
+    rows = {r.id for r in fragment({"makespan": metrics}, {}).rows}
+    assert "eq9_error_pct" in rows
+    assert not (repo / "metrics/results/makespan.json").exists()
     assert metrics["reactive"]["measured_s"] == 101.6
     again = run_dvc(repo, "status", "makespan", timeout=120)
     assert "up to date" in again.stdout, again.stdout

@@ -1,7 +1,8 @@
-"""The stage: fragment rows, derivation section, metrics, sweep table; the sweep itself."""
+"""The stage: metrics, sweep table, and the rows and section built from them; the sweep."""
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 
@@ -9,32 +10,41 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from preempt.config import load_params, section
+from preempt.config import load_params
 from preempt.makespan import formulas
 from preempt.makespan.params import MakespanInputError, PredictorRates, ReactiveParams
-from preempt.makespan.stage import run_stage
-from preempt.makespan.sweep import SWEEP_PARAMETERS, OperatingPoint, sweep
+from preempt.makespan.sweep import SWEEP_PARAMETERS, OperatingPoint, break_even, sweep
 from preempt.paths import PROJECT_ROOT
+from preempt.report.makespan import fragment
 from preempt.results import Fragment
+from preempt.schema import ConfigError, validate
+from preempt.stages.makespan import run_stage
+
+PARAMS = load_params(PROJECT_ROOT / "params.yaml")
+#: the sweep's range of times, as conf/makespan/paper.yaml sets it
+TIME_FACTOR = PARAMS["makespan"]["sweep"]["time_factor"]
 
 
 @pytest.fixture
 def cfg() -> dict:
-    cfg = dict(section(load_params(PROJECT_ROOT / "params.yaml"), "makespan"))
+    cfg = dict(PARAMS["makespan"])
     cfg["simulate_episodes"] = 20_000
     cfg["sweep"] = {**cfg["sweep"], "points": 11}
     return cfg
 
 
 def _run(tmp_path: Path, stats_file: Path, cfg: dict, op: Path | None = None) -> dict:
-    return run_stage(
-        stats_file, cfg, tmp_path / "frag.json", tmp_path / "m.json", tmp_path / "sweep.csv", op
-    )
+    return run_stage(stats_file, cfg, tmp_path / "m.json", tmp_path / "sweep.csv", op)
+
+
+def _fragment(tmp_path: Path) -> Fragment:
+    """The report's rows and section from the metrics the stage wrote."""
+    return fragment({"makespan": json.loads((tmp_path / "m.json").read_text())}, PARAMS)
 
 
 def test_stage_outputs(tmp_path: Path, stats_file: Path, cfg: dict) -> None:
     numbers = _run(tmp_path, stats_file, cfg)
-    frag = Fragment.read(tmp_path / "frag.json")
+    frag = _fragment(tmp_path)
     rows = {r.id: r for r in frag.rows}
     assert set(rows) == {"eq9_reactive_predicted_s", "eq9_error_pct", "eq1_printed_vs_derived"}
     r = ReactiveParams(0.498, 41.0, 58.0)
@@ -47,6 +57,11 @@ def test_stage_outputs(tmp_path: Path, stats_file: Path, cfg: dict) -> None:
     metrics = json.loads((tmp_path / "m.json").read_text())
     assert metrics["operating_point"]["predictor_is_placeholder"] is True
     assert metrics["derived_forms"]["Eq. 1 (preemptive)"]["agrees_with_printed"] is False
+    # the difference the section shows is in the metrics (the report computes nothing)
+    assert metrics["derived_forms"]["Eq. 9 (reactive)"]["printed_minus_derived"] == "0"
+    eq1_gap = metrics["derived_forms"]["Eq. 1 (preemptive)"]["printed_minus_derived"]
+    assert eq1_gap.startswith("-p_NCF*")
+    assert f"printed - derived = {eq1_gap}" in frag.sections[0].markdown
     mc = numbers["reactive"]
     assert abs(mc["monte_carlo_s"] - mc["continuous_s"]) < 4.5 * mc["monte_carlo_se_s"]
     table = pd.read_csv(tmp_path / "sweep.csv")
@@ -65,7 +80,7 @@ def test_operating_point_json_replaces_placeholder(
     numbers = _run(tmp_path, stats_file, cfg, op)
     assert numbers["operating_point"]["predictor_is_placeholder"] is False
     assert numbers["operating_point"]["mtn_s"] == 20.0
-    rows = {r.id: r for r in Fragment.read(tmp_path / "frag.json").rows}
+    rows = {r.id: r for r in _fragment(tmp_path).rows}
     assert "placeholder" not in rows["eq1_printed_vs_derived"].note.lower()
 
 
@@ -81,7 +96,7 @@ def test_bad_stats_file_named(tmp_path: Path, cfg: dict) -> None:
 
 def test_sweep_regions() -> None:
     op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.6, 0.1, 0.6, 0.1))
-    table = sweep(op, points=21)
+    table = sweep(op, points=21, time_factor=TIME_FACTOR)
     p_fail = table[table["parameter"] == "p_fail"].sort_values("value")
     # Preemption helps when failures are common; with no failures it can only cost (FN).
     assert not p_fail.iloc[0]["preemption_helps"] and p_fail.iloc[-1]["preemption_helps"]
@@ -96,7 +111,7 @@ def test_sweep_regions() -> None:
 def test_sweep_skips_points_where_no_episode_ends() -> None:
     # A detector that never says Pos: P(Neg | success) = 1 aborts every success (infinite).
     op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.0, 0.0, 0.1, 0.0))
-    fn = sweep(op, points=11)
+    fn = sweep(op, points=11, time_factor=TIME_FACTOR)
     fn = fn[fn["parameter"] == "neg_given_success"]
     assert fn["value"].max() < 1.0 and len(fn) == 10
     assert np.isfinite(fn["preemptive_s"]).all()
@@ -113,15 +128,13 @@ def test_stage_names_a_failed_validity_condition(tmp_path: Path, cfg: dict) -> N
     numbers = _run(tmp_path, path, cfg)
     assert numbers["preemptive"]["regime"] == "mtn_ge_mts"
     assert numbers["preemptive"]["derived_s"] < numbers["preemptive"]["eq1_chain_s"]
-    section_md = Fragment.read(tmp_path / "frag.json").sections[0].markdown
+    section_md = _fragment(tmp_path).sections[0].markdown
     assert "validity condition fails" in section_md and "MTN (36.26 s) ≥ MTS" in section_md
 
 
 def test_break_even_is_where_saving_vanishes() -> None:
-    from preempt.makespan.sweep import break_even
-
     op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.6, 0.1, 0.6, 0.1))
-    table = sweep(op, parameters=("p_fail",), points=201)
+    table = sweep(op, parameters=("p_fail",), points=201, time_factor=TIME_FACTOR)
     roots = break_even(table)["p_fail"]
     assert len(roots) == 1
     # Check against the closed form: the saving at the root is ~0.
@@ -171,3 +184,31 @@ def test_a_detector_that_never_says_neg_has_no_mtn_and_needs_none(
     op.write_text(json.dumps({**never_neg, "neg_given_failure": 0.2}))
     with pytest.raises(MakespanInputError, match="mtn_s is null although"):
         _run(tmp_path, stats_file, cfg, op)
+
+
+@pytest.mark.parametrize("parameters", [[], ["p_fail", "mtx_s"]])
+def test_sweep_parameters_must_be_known(
+    tmp_path: Path, stats_file: Path, cfg: dict, parameters: list[str]
+) -> None:
+    cfg["sweep"] = {**cfg["sweep"], "parameters": parameters}
+    with pytest.raises(MakespanInputError, match=r"sweep\.parameters = .*name one or more"):
+        _run(tmp_path, stats_file, cfg)
+
+
+@pytest.mark.parametrize(
+    ("path", "key"),
+    [
+        (("simulate_episodes",), "makespan.simulate_episodes"),
+        (("sweep", "points"), "makespan.sweep.points"),
+        (("predictor_placeholder", "mtn_s"), "makespan.predictor_placeholder.mtn_s"),
+    ],
+)
+def test_params_makespan_keys_are_required(path: tuple[str, ...], key: str) -> None:
+    """The stage reads params['makespan'][...] without defaults: the schema has every key."""
+    params = copy.deepcopy(PARAMS)
+    node = params["makespan"]
+    for part in path[:-1]:
+        node = node[part]
+    del node[path[-1]]
+    with pytest.raises(ConfigError, match=f"missing key {key}"):
+        validate(params, "params.yaml")

@@ -37,11 +37,18 @@ from preempt.makespan.params import (
     MakespanInputError,
     check_count,
     check_time,
-    sci,
 )
+from preempt.numfmt import sci
 
 #: Posterior draws per batch (about 1 kB each while a batch is drawn).
 DRAW_CHUNK = 200_000
+#: `decide`'s defaults (the `preempt makespan decide` command's too): posterior draws,
+#: recommend above this P(preemption faster), the credible interval's mass, and the
+#: Dirichlet prior pseudo-count per outcome (uniform).
+DEFAULT_DRAWS = 20_000
+DEFAULT_LEVEL = 0.95
+DEFAULT_CREDIBLE_MASS = 0.95
+DEFAULT_PRIOR_ALPHA = 1.0
 
 
 @dataclass(frozen=True)
@@ -221,11 +228,11 @@ def _pooled_mean(means: list[float], sizes: list[int]) -> float:
 def decide(
     obs: Observations,
     *,
-    draws: int = 20_000,
+    draws: int = DEFAULT_DRAWS,
     seed: int = 0,
-    level: float = 0.95,
-    credible_mass: float = 0.95,
-    prior_alpha: float = 1.0,
+    level: float = DEFAULT_LEVEL,
+    credible_mass: float = DEFAULT_CREDIBLE_MASS,
+    prior_alpha: float = DEFAULT_PRIOR_ALPHA,
     time_prior_shape: float = 0.0,
     time_prior_rate_s: float = 0.0,
     step_s: float = formulas.PAPER_STEP_S,
@@ -308,9 +315,9 @@ def online_decisions(
     *,
     draws: int = 2_000,
     seed: int = 0,
-    level: float = 0.95,
-    credible_mass: float = 0.95,
-    prior_alpha: float = 1.0,
+    level: float = DEFAULT_LEVEL,
+    credible_mass: float = DEFAULT_CREDIBLE_MASS,
+    prior_alpha: float = DEFAULT_PRIOR_ALPHA,
     time_prior_shape: float = 0.0,
     time_prior_rate_s: float = 0.0,
     step_s: float = formulas.PAPER_STEP_S,

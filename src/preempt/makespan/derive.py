@@ -2,12 +2,16 @@
 
 `derive_all` solves the chains of `preempt.makespan.chains` symbolically (fundamental
 matrix, the paper's discrete-time recipe and the continuous-time form) and compares each
-with the printed equation, as sympy expressions and as text for the results table.
+with the printed equation, as sympy expressions; `forms` gives them as strings (the
+stage's metrics, the `derive` command's JSON) and `as_text` as the lines the terminal and
+the results section show.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import Any
 
 import sympy as sp
 
@@ -77,15 +81,33 @@ def derive_all() -> list[Comparison]:
     return [compare_reactive()] + [compare_preemptive(r) for r in c.Regime]
 
 
-def as_text(cmp: Comparison) -> str:
-    """A few lines for a terminal or a Markdown code block."""
+def forms() -> dict[str, dict[str, Any]]:
+    """`derive_all` as JSON-ready strings (sympy's `sstr`), by comparison name."""
+    return {
+        cmp.name: {
+            "derived": sp.sstr(cmp.derived),
+            "continuous": sp.sstr(cmp.continuous),
+            "printed": None if cmp.printed is None else sp.sstr(cmp.printed),
+            "agrees_with_printed": cmp.agrees,
+            "printed_minus_derived": None if cmp.difference is None else sp.sstr(cmp.difference),
+        }
+        for cmp in derive_all()
+    }
+
+
+def as_text(name: str, form: Mapping[str, Any]) -> str:
+    """One entry of `forms()` in a few lines, for a terminal or a Markdown code block."""
     lines = [
-        f"{cmp.name}",
-        f"  derived (discrete, step h): t_Run = {sp.sstr(cmp.derived)}",
-        f"  derived (continuous):       t_Run = {sp.sstr(cmp.continuous)}",
+        f"{name}",
+        f"  derived (discrete, step h): t_Run = {form['derived']}",
+        f"  derived (continuous):       t_Run = {form['continuous']}",
     ]
-    if cmp.printed is not None:
-        lines.append(f"  printed:                    t_Run = {sp.sstr(cmp.printed)}")
-        verdict = "agrees" if cmp.agrees else f"DISAGREES: printed - derived = {cmp.difference}"
+    if form["printed"] is not None:
+        lines.append(f"  printed:                    t_Run = {form['printed']}")
+        verdict = (
+            "agrees"
+            if form["agrees_with_printed"]
+            else f"DISAGREES: printed - derived = {form['printed_minus_derived']}"
+        )
         lines.append(f"  printed vs derived (h = 1, sum P_X = 1): {verdict}")
     return "\n".join(lines)

@@ -14,6 +14,7 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 from preempt.columns import OUTCOMES
+from preempt.numfmt import sci
 
 #: Probabilities must sum to 1 within this tolerance (inputs are often rounded counts).
 DIST_TOL = 1e-6
@@ -53,16 +54,6 @@ def check_count(name: str, value: Any, *, low: int = 0) -> int:
             f"{name} = {value!r}: must be an integer >= {low} (and <= {sci(MAX_COUNT)})"
         )
     return value
-
-
-def sci(x: float) -> str:
-    """A limit for a message: 1e12 (not 1e+12), 0.5, or the exact digits of an integer that
-    a short form would round."""
-    text = f"{x:g}"
-    if "e" in text:
-        mantissa, exponent = text.split("e")
-        text = f"{mantissa}e{int(exponent)}"
-    return str(x) if isinstance(x, int) and float(text) != x else text
 
 
 def check_distribution(probs: Mapping[str, Any], tol: float = DIST_TOL) -> dict[str, float]:

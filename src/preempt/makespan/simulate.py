@@ -31,8 +31,8 @@ from preempt.makespan.params import (
     ReactiveParams,
     check_distribution,
     check_time,
-    sci,
 )
+from preempt.numfmt import sci
 
 #: Episodes per batch (about 100 bytes each while a batch is drawn).
 EPISODE_CHUNK = 1_000_000

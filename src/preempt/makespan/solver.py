@@ -36,9 +36,11 @@ import scipy.sparse as sparse
 import sympy as sp
 from scipy.sparse import csgraph
 from scipy.sparse import linalg as splinalg
+from sympy.polys.matrices import DomainMatrix
 
-from preempt.makespan.params import MakespanInputError, check_time, sci
+from preempt.makespan.params import MakespanInputError, check_time
 from preempt.makespan.spec import ChainSpec
+from preempt.numfmt import sci
 
 #: Up to this many reachable transient states: exact elimination (O(n^3), 0.1 s at 300).
 EXACT_MAX_STATES = 300
@@ -353,8 +355,6 @@ def _exact_solve(a: sp.Matrix, b: sp.Matrix) -> sp.Matrix:
     sympy's DomainMatrix keeps every entry a canonical fraction of polynomials, which is
     orders of magnitude faster than `Matrix.LUsolve` followed by `simplify`.
     """
-    from sympy.polys.matrices import DomainMatrix
-
     da = DomainMatrix.from_Matrix(a).to_field()
     db = DomainMatrix.from_Matrix(b)
     domain = da.domain.unify(db.domain)

@@ -31,7 +31,8 @@ from typing import Any
 
 import sympy as sp
 
-from preempt.makespan.params import MAX_TIME_S, MakespanInputError, sci
+from preempt.makespan.params import MAX_TIME_S, MakespanInputError
+from preempt.numfmt import sci
 
 #: A probability or a time: a plain number or a sympy expression.
 Value = float | sp.Expr

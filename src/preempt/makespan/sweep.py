@@ -106,14 +106,16 @@ def grid(op: OperatingPoint, parameter: str, points: int, time_factor: float) ->
 def sweep(
     op: OperatingPoint,
     parameters: Sequence[str] = SWEEP_PARAMETERS,
-    points: int = 101,
-    time_factor: float = 3.0,
+    *,
+    points: int,
+    time_factor: float,
     step_s: float = formulas.PAPER_STEP_S,
     apply_validity: bool = True,
 ) -> pd.DataFrame:
     """The tidy sweep table (see the module docstring).
 
-    `apply_validity=False` evaluates Eq. 1's chain everywhere (no regime switch).
+    `points` and `time_factor` come from params `makespan.sweep` (conf/ holds their
+    values); `apply_validity=False` evaluates Eq. 1's chain everywhere (no regime switch).
     """
     rows: list[dict[str, Any]] = []
     for parameter in parameters:

@@ -16,6 +16,7 @@ from preempt.report import (
     ablation,
     detect,
     experiment_stats,
+    makespan,
     sim_calibration,
     sim_closed_loop,
     train,
@@ -25,6 +26,7 @@ from preempt.report import (
 #: the builder modules, in the order of the results table
 SECTIONS: tuple[ModuleType, ...] = (
     experiment_stats,
+    makespan,
     train,
     ablation,
     detect,

@@ -47,6 +47,7 @@ from preempt.detect.scorer import load_scorer
 from preempt.sim import collect
 from preempt.sim.config import SimConfig
 from preempt.sim.detector import DetectorFactory
+from preempt.stages.arguments import SEED, SEED_RANGE
 
 log = logging.getLogger(__name__)
 
@@ -74,7 +75,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="policy of the episodes (preemptive needs --model)",
     )
     parser.add_argument("--model", type=Path, default=None, help="detector model.pt or .npz")
-    parser.add_argument("--seed", type=int, default=None, help="override sim.collect.seed")
+    parser.add_argument(
+        "--seed", type=SEED, default=None, help=f"override sim.collect.seed, {SEED_RANGE}"
+    )
     parser.add_argument("--noise-mm", type=float, default=None, help="override lateral noise SD")
     parser.add_argument("--workers", type=int, default=None, help="override sim.collect.workers")
     parser.add_argument("--shard", type=int, default=None, help="run only shard K of --shards")
