@@ -119,6 +119,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
     params:
       - model
       - train
@@ -190,6 +191,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
       - conf/ablation
       - conf/model/paper_fcn.yaml
       - conf/model/khanna_fcn.yaml
@@ -224,21 +226,43 @@ stages:
   # of params makespan.predictor_placeholder).
   makespan:
     cmd: preempt makespan stage --stats metrics/experiment_stats.json --params params.yaml
-      --operating-point metrics/detect_operating_point.json
-      --fragment metrics/results/makespan.json --metrics metrics/makespan.json
+      --operating-point metrics/detect_operating_point.json --metrics metrics/makespan.json
       --sweep metrics/makespan_sweep.csv
     deps:
       - metrics/experiment_stats.json
       - metrics/detect_operating_point.json
-      - src/preempt/makespan
+      - src/preempt/__init__.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/io.py
+      - src/preempt/numfmt.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/yamlio.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/_makespan_calc.py
+      - src/preempt/stages/arguments.py
+      - src/preempt/stages/makespan.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/makespan_model.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/decision.py
+      - src/preempt/makespan/derive.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/simulate.py
+      - src/preempt/makespan/solver.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/makespan/summary.py
+      - src/preempt/makespan/sweep.py
     params:
       - makespan
     metrics:
       - metrics/makespan.json:
           cache: false
     outs:
-      - metrics/results/makespan.json:
-          cache: false
       - metrics/makespan_sweep.csv:
           cache: false
 
@@ -342,6 +366,7 @@ stages:
         - src/preempt/makespan/formulas.py
         - src/preempt/makespan/measured.py
         - src/preempt/makespan/params.py
+        - src/preempt/numfmt.py
       params:
         - zoo.models
         - zoo.from_train_stage
@@ -507,7 +532,9 @@ stages:
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/numfmt.py
       - src/preempt/stages/__init__.py
+      - src/preempt/stages/arguments.py
       - src/preempt/stages/collect.py
     params:
       - sim.timestep
@@ -565,6 +592,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
       - src/preempt/models/__init__.py
       - src/preempt/models/arguments.py
       - src/preempt/models/base.py
@@ -616,14 +644,14 @@ stages:
       --input detect=metrics/detect.json --input zoo=metrics/zoo.json
       --input sim_calibration=metrics/sim/calibration.json
       --input sim_closed_loop=metrics/sim/closed_loop.json
-      metrics/results/makespan.json --params params.yaml
+      --input makespan=metrics/makespan.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json
     deps:
       - metrics/experiment_stats.json
       - metrics/ablation/summary.json
       - metrics/ablation/comparison.json
-      - metrics/results/makespan.json
+      - metrics/makespan.json
       - metrics/detect.json
       - metrics/zoo.json
       - metrics/sim/calibration.json
@@ -649,6 +677,15 @@ stages:
       # the ablation's arm table (preempt.training.aggregate.to_markdown)
       - src/preempt/training/__init__.py
       - src/preempt/training/aggregate.py
+      # the makespan section's derived forms as text (preempt.makespan.derive.as_text)
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/derive.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/solver.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/numfmt.py
     params:
       - data.window
       - ablation.name
@@ -731,6 +768,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -764,6 +802,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -855,6 +894,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -888,6 +928,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1035,6 +1076,10 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
       - src/preempt/models/__init__.py
       - src/preempt/models/arguments.py
       - src/preempt/models/base.py
@@ -1043,6 +1088,7 @@ stages:
       - src/preempt/models/registry.py
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1085,6 +1131,10 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
       - src/preempt/models/__init__.py
       - src/preempt/models/arguments.py
       - src/preempt/models/base.py
@@ -1093,6 +1143,7 @@ stages:
       - src/preempt/models/registry.py
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1135,6 +1186,10 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
       - src/preempt/models/__init__.py
       - src/preempt/models/arguments.py
       - src/preempt/models/base.py
@@ -1143,6 +1198,7 @@ stages:
       - src/preempt/models/registry.py
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1370,6 +1426,7 @@ stages:
       - src/preempt/makespan/decision.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
