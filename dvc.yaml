@@ -69,6 +69,7 @@ stages:
       - src/preempt/stages/experiment_stats.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/experiment_stats.py
+      - src/preempt/columns.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
       - src/preempt/data/store.py
