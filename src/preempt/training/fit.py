@@ -84,10 +84,8 @@ def fit(
     progress: bool = True,
 ) -> tuple[dict[str, Any], Any]:
     """Train one model; returns (metrics, trained LightningModule or rocket model)."""
-
     seed = int(params["seed"])
     tcfg, mcfg = params["train"], params["model"]
-    window = int(params["data"]["window"])
     pl.seed_everything(seed, workers=True, verbose=False)
     if tcfg["threads"]:
         torch.set_num_threads(int(tcfg["threads"]))
@@ -96,21 +94,7 @@ def fit(
         return _fit_rocket(params, store, model), model
 
     torch.use_deterministic_algorithms(bool(tcfg["deterministic"]))
-
-    dm = WindowDataModule(
-        store,
-        window=window,
-        experiment=tcfg["experiment"],
-        val_fraction=float(tcfg["val_fraction"]),
-        seed=seed,
-        sampling=tcfg["sampling"],
-        attempts_per_step=int(tcfg["attempts_per_step"]),
-        batch_size=int(tcfg["batch_size"]),
-        train_stride=_stride(tcfg, mcfg, "train_stride"),
-        val_stride=_stride(tcfg, mcfg, "val_stride"),
-        max_attempts=tcfg["max_attempts"],
-        segment=tcfg["segment"],
-    )
+    dm = _datamodule(params, store)
     standardize = bool(mcfg["standardize"])
     lit = WindowLitModule(
         model,
@@ -121,6 +105,58 @@ def fit(
         seed=seed,
     )
     ckpt_dir = work_dir / CHECKPOINT_DIR
+    checkpoint, callbacks = _callbacks(tcfg, ckpt_dir, progress)
+    last = ckpt_dir / "last.ckpt"
+    _guard_checkpoints(params, store, ckpt_dir)
+    trainer = _trainer(tcfg, mcfg, work_dir, callbacks, live_dir, last, progress)
+    resume = last if (tcfg["resume"] and last.exists()) else None
+    if resume is not None:
+        log.info("resuming from %s", resume)
+    t0 = time.perf_counter()
+    trainer.fit(lit, datamodule=dm, ckpt_path=str(resume) if resume else None)
+    wall = time.perf_counter() - t0
+    best_epoch = _restore_best(lit, checkpoint.best_model_path or str(last))
+    trainer.validate(lit, datamodule=dm, verbose=False)
+    summary = dm.summary()
+    lit.val_attempt_ids = np.asarray(summary["val_attempt_ids"], dtype=np.int64)  # downstream
+    metrics = {
+        "model": mcfg["name"],
+        "train": tcfg["name"],
+        "seed": seed,
+        "parameters": count_parameters(model),
+        "best_epoch": best_epoch,
+        "epochs": int(trainer.current_epoch),
+        "global_steps": int(trainer.global_step),
+        "fit_wall_s": wall,
+        **{f"val_{k}": v for k, v in lit.last_val_metrics.items()},
+        **{k: v for k, v in summary.items() if k != "val_attempt_ids"},
+    }
+    return _clean(metrics), lit
+
+
+def _datamodule(params: dict[str, Any], store: StoreLike) -> WindowDataModule:
+    """The training/validation windows of `params.train` over the store's attempts."""
+    tcfg, mcfg = params["train"], params["model"]
+    return WindowDataModule(
+        store,
+        window=int(params["data"]["window"]),
+        experiment=tcfg["experiment"],
+        val_fraction=float(tcfg["val_fraction"]),
+        seed=int(params["seed"]),
+        sampling=tcfg["sampling"],
+        attempts_per_step=int(tcfg["attempts_per_step"]),
+        batch_size=int(tcfg["batch_size"]),
+        train_stride=_stride(tcfg, mcfg, "train_stride"),
+        val_stride=_stride(tcfg, mcfg, "val_stride"),
+        max_attempts=tcfg["max_attempts"],
+        segment=tcfg["segment"],
+    )
+
+
+def _callbacks(
+    tcfg: dict[str, Any], ckpt_dir: Path, progress: bool
+) -> tuple[ModelCheckpoint, list[Any]]:
+    """The monitored (best) checkpoint, and every callback of the run."""
     checkpoint = ModelCheckpoint(
         dirpath=ckpt_dir,
         filename="best",
@@ -145,8 +181,19 @@ def fit(
                 patience=int(tcfg["early_stopping_patience"]),
             )
         )
-    last = ckpt_dir / "last.ckpt"
-    _guard_checkpoints(params, store, ckpt_dir)
+    return checkpoint, callbacks
+
+
+def _trainer(
+    tcfg: dict[str, Any],
+    mcfg: dict[str, Any],
+    work_dir: Path,
+    callbacks: list[Any],
+    live_dir: Path | None,
+    last: Path,
+    progress: bool,
+) -> pl.Trainer:
+    """Lightning's trainer; DVCLive curves (resumed with the run) when `live_dir` is set."""
     logger: Any = False
     if live_dir is not None:
         logger = DVCLiveLogger(
@@ -156,7 +203,7 @@ def fit(
             resume=last.exists(),
         )
         callbacks.append(LearningRateMonitor(logging_interval="epoch"))  # needs a logger
-    trainer = pl.Trainer(
+    return pl.Trainer(
         callbacks=callbacks,
         logger=logger,
         deterministic=bool(tcfg["deterministic"]),
@@ -167,34 +214,13 @@ def fit(
         num_sanity_val_steps=0,
         **_trainer_kwargs(tcfg, mcfg),
     )
-    resume = last if (tcfg["resume"] and last.exists()) else None
-    if resume is not None:
-        log.info("resuming from %s", resume)
-    t0 = time.perf_counter()
-    trainer.fit(lit, datamodule=dm, ckpt_path=str(resume) if resume else None)
-    wall = time.perf_counter() - t0
 
-    best_path = checkpoint.best_model_path or str(last)
-    state = torch.load(best_path, map_location="cpu", weights_only=True)
+
+def _restore_best(lit: Any, path: str) -> int:
+    """Load the best checkpoint's weights into `lit`; the (1-based) epoch it was saved at."""
+    state = torch.load(path, map_location="cpu", weights_only=True)
     lit.load_state_dict(state["state_dict"])
-    best_epoch = int(state["epoch"]) + 1  # 1-based: epochs completed at the best checkpoint
-    trainer.validate(lit, datamodule=dm, verbose=False)
-    summary = dm.summary()
-    lit.val_attempt_ids = np.asarray(summary["val_attempt_ids"], dtype=np.int64)  # downstream
-    epochs_run = int(trainer.current_epoch)
-    metrics = {
-        "model": mcfg["name"],
-        "train": tcfg["name"],
-        "seed": seed,
-        "parameters": count_parameters(model),
-        "best_epoch": best_epoch,
-        "epochs": epochs_run,
-        "global_steps": int(trainer.global_step),
-        "fit_wall_s": wall,
-        **{f"val_{k}": v for k, v in lit.last_val_metrics.items()},
-        **{k: v for k, v in summary.items() if k != "val_attempt_ids"},
-    }
-    return _clean(metrics), lit
+    return int(state["epoch"]) + 1  # epochs completed at the best checkpoint
 
 
 #: what the training computes with (besides the network's own module): a checkpoint made
