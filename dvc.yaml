@@ -666,7 +666,6 @@ stages:
       - src/preempt/stages/__init__.py
       - src/preempt/stages/report.py
       - src/preempt/report
-      - src/preempt/results.py
       - src/preempt/paper.py
       # the zoo's table rows (preempt.analysis.zoo_table), the outcome names
       - src/preempt/analysis/__init__.py

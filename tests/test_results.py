@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from preempt import results
+from preempt.report import rows as results
 
 
 def test_row_rejects_non_finite() -> None:

@@ -16,7 +16,7 @@ from preempt.makespan.params import MakespanInputError, PredictorRates, Reactive
 from preempt.makespan.sweep import SWEEP_PARAMETERS, OperatingPoint, break_even, sweep
 from preempt.paths import PROJECT_ROOT
 from preempt.report.makespan import fragment
-from preempt.results import Fragment
+from preempt.report.rows import Fragment
 from preempt.schema import ConfigError, validate
 from preempt.stages.makespan import run_stage
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from preempt.results import Fragment, Row, Section
+from preempt.report.rows import Fragment, Row, Section
 from preempt.training.aggregate import to_markdown
 
 #: the metrics keys this section reads (the report stage's `--input KEY=PATH`)

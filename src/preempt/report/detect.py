@@ -15,7 +15,7 @@ from typing import Any
 
 from preempt.columns import OUTCOMES
 from preempt.paper import printed
-from preempt.results import Fragment, Row, Section
+from preempt.report.rows import Fragment, Row, Section
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
 KEY = "detect"

@@ -14,7 +14,7 @@ import numpy as np
 
 from preempt import config
 from preempt.paper import printed
-from preempt.results import Fragment, Row
+from preempt.report.rows import Fragment, Row
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
 KEY = "experiment_stats"

@@ -13,7 +13,7 @@ from typing import Any
 
 from preempt.makespan.derive import as_text
 from preempt.paper import printed
-from preempt.results import Fragment, Row, Section
+from preempt.report.rows import Fragment, Row, Section
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
 KEY = "makespan"

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from preempt.paper import printed
-from preempt.results import Fragment, Row
+from preempt.report.rows import Fragment, Row
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
 KEY = "sim_calibration"

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from preempt.results import Fragment, Row
+from preempt.report.rows import Fragment, Row
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
 KEY = "sim_closed_loop"

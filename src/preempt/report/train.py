@@ -15,7 +15,7 @@ from preempt import config
 from preempt.models import count_parameters
 from preempt.models.registry import build_net
 from preempt.paper import printed
-from preempt.results import Fragment, Row
+from preempt.report.rows import Fragment, Row
 
 
 def paper_fcn_parameters(params: dict[str, Any]) -> int:

@@ -1,10 +1,9 @@
 """Stage `report`: the results table from every stage's metrics.
 
 Builds each section of `preempt.report` (in its `SECTIONS` order) from the metrics JSON
-named by `--input KEY=PATH`, merges them with any legacy fragments given as positional
-paths, and writes `paper_figures/results.json` (a list of rows `{id, quantity, paper,
-reproduced, unit, note}`), its rendering `results.md` and the keyed metrics file that
-`dvc metrics show` lists.
+named by `--input KEY=PATH`, merges them, and writes `paper_figures/results.json` (a list
+of rows `{id, quantity, paper, reproduced, unit, note}`), its rendering `results.md` and
+the keyed metrics file that `dvc metrics show` lists.
 
 Example:
   preempt report --input experiment_stats=metrics/experiment_stats.json \\
@@ -20,8 +19,9 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from preempt import config, results
+from preempt import config
 from preempt.report import SECTIONS
+from preempt.report import rows as results
 
 log = logging.getLogger(__name__)
 
@@ -34,9 +34,6 @@ def _key_path(text: str) -> tuple[str, Path]:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument(
-        "fragments", nargs="*", type=Path, help="results fragments of stages not yet in report/"
-    )
     parser.add_argument(
         "--input",
         type=_key_path,
@@ -74,7 +71,7 @@ def build(metrics: dict[str, Any], params: dict[str, Any]) -> list[results.Fragm
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     built = build(read_inputs(args.input), params)
-    table = results.merge([*built, *(results.Fragment.read(p) for p in args.fragments)])
+    table = results.merge(built)
     missing = [r.id for r in table.rows if r.reproduced is None]
     results.write_table(table, args.json, args.md, args.metrics)
     log.info("wrote %s and %s: %d rows", args.json, args.md, len(table.rows))
