@@ -140,7 +140,7 @@ def missing_deps(root: Path, commands: Mapping[str, str], params: Mapping[str, A
 def _project_commands() -> dict[str, str]:
     from preempt.cli import COMMANDS
 
-    return {name: module for name, (module, _help) in COMMANDS.items()}
+    return {name: f"preempt.stages.{name}" for name in COMMANDS}
 
 
 def test_libraries_never_import_stages_report_or_cli() -> None:

@@ -18,38 +18,26 @@ from preempt import __version__
 from preempt import log as plog
 from preempt.errors import UserError
 
-#: name -> (module, one-line help). Order is the order shown by --help.
-COMMANDS: dict[str, tuple[str, str]] = {
-    "compose_params": (
-        "preempt.stages.compose_params",
-        "write params.yaml from conf/ (as DVC does)",
-    ),
-    "fetch": ("preempt.stages.fetch", "stage: fetch and verify the dataset into data/raw"),
-    "validate": ("preempt.stages.validate", "check attempt CSVs; print file:line: problem"),
-    "preprocess": ("preempt.stages.preprocess", "stage: attempt CSVs -> the Parquet store"),
-    "experiment_stats": (
-        "preempt.stages.experiment_stats",
-        "stage: the paper's experimental statistics",
-    ),
-    "train": ("preempt.stages.train", "stage: train the FCN failure predictor; export it"),
-    "train_aggregate": ("preempt.stages.train_aggregate", "tabulate a training sweep: mean ± SD"),
-    "ablation": ("preempt.stages.ablation", "stage: the training ablation grid + table"),
-    "detect": ("preempt.stages.detect", "stage: early failure detection; Eq. 1 from its confusion"),
-    "zoo_train": ("preempt.stages.zoo_train", "stage: train one zoo model with its budget"),
-    "zoo": ("preempt.stages.zoo", "stage: every zoo model, paper and CV-selected rules; the best"),
-    "makespan": ("preempt.stages.makespan", "makespan model: calculator, decision, stage"),
-    "report": ("preempt.stages.report", "stage: merge results fragments into results.json/.md"),
-    "sim_calibration": (
-        "preempt.stages.sim_calibration",
-        "stage: simulated success rate vs pose noise",
-    ),
-    "collect": ("preempt.stages.collect", "stage: simulated BT attempts in the dataset's CSVs"),
-    "sim_closed_loop": ("preempt.stages.sim_closed_loop", "stage: sim detector, both policies"),
-    "figure": ("preempt.stages.figure", "stage: draw one paper figure (PNG + PDF)"),
-    "figure_stages": (
-        "preempt.stages.figure_stages",
-        "write dvc.yaml's figure stages from the figure registry",
-    ),
+#: command (= its module in `preempt.stages` = its DVC stage) -> one-line help, in --help order
+COMMANDS: dict[str, str] = {
+    "compose_params": "write params.yaml from conf/ (as DVC does)",
+    "fetch": "stage: fetch and verify the dataset into data/raw",
+    "validate": "check attempt CSVs; print file:line: problem",
+    "preprocess": "stage: attempt CSVs -> the Parquet store",
+    "experiment_stats": "stage: the paper's experimental statistics",
+    "train": "stage: train the FCN failure predictor; export it",
+    "train_aggregate": "tabulate a training sweep: mean ± SD",
+    "ablation": "stage: the training ablation grid + table",
+    "detect": "stage: early failure detection; Eq. 1 from its confusion",
+    "zoo_train": "stage: train one zoo model with its budget",
+    "zoo": "stage: every zoo model, paper and CV-selected rules; the best",
+    "makespan": "makespan model: calculator, decision, stage",
+    "report": "stage: the results table (results.json/.md) from the metrics",
+    "sim_calibration": "stage: simulated success rate vs pose noise",
+    "collect": "stage: simulated BT attempts in the dataset's CSVs",
+    "sim_closed_loop": "stage: sim detector, both policies",
+    "figure": "stage: draw one paper figure (PNG + PDF)",
+    "figure_stages": "write dvc.yaml's figure stages from the figure registry",
 }
 
 log = logging.getLogger("preempt")
@@ -73,11 +61,11 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"preempt {__version__}")
     parser.add_argument("-v", "--verbose", action="count", default=0, help="debug logging")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for name, (module_name, help_text) in COMMANDS.items():
+    for name, help_text in COMMANDS.items():
         if name != command:
             sub.add_parser(name, help=help_text)
             continue
-        module = importlib.import_module(module_name)
+        module = importlib.import_module(f"preempt.stages.{name}")
         cmd = sub.add_parser(
             name,
             help=help_text,
