@@ -1,10 +1,9 @@
-"""The results table: the contract every stage extends.
+"""The results table's building blocks: rows, Markdown sections, fragments.
 
-Each stage that reproduces numbers of the paper writes a *fragment*
-(`metrics/results/<stage>.json`): a list of rows plus optional Markdown sections (the
-algebra behind a discrepancy, say). The `report` stage merges the fragments into
-`paper_figures/results.json` (a list of rows, declared as DVC metrics) and renders
-`paper_figures/results.md`. A stage owns its fragment, so no two stages write one file.
+Each `preempt.report.<stage>` module builds a *fragment* (a list of rows plus optional
+Markdown sections, such as the algebra behind a discrepancy) from its stage's metrics;
+the `report` stage merges them into `paper_figures/results.json` (a list of rows,
+declared as DVC metrics) and renders `paper_figures/results.md`. A row id appears once.
 """
 
 from __future__ import annotations

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 from preempt import config
+from preempt.errors import UserError
 from preempt.report import SECTIONS
 from preempt.report import rows as results
 
@@ -55,11 +56,11 @@ def read_inputs(pairs: list[tuple[str, Path]]) -> dict[str, Any]:
     metrics: dict[str, Any] = {}
     for key, path in pairs:
         if key in metrics:
-            raise SystemExit(f"report: --input {key} given twice")
+            raise UserError(f"report: --input {key} given twice")
         try:
             metrics[key] = json.loads(path.read_text())
         except (OSError, ValueError) as err:
-            raise SystemExit(f"report: {path}: cannot read metrics ({err})") from err
+            raise UserError(f"report: {path}: cannot read metrics ({err})") from err
     return metrics
 
 
