@@ -15,7 +15,7 @@ def test_a_bad_metrics_input_is_one_line(
     tmp_path: Path, caplog: pytest.LogCaptureFixture, twice: bool
 ) -> None:
     bad = tmp_path / "detect.json"
-    bad.write_text("{not json")
+    bad.write_text("{}" if twice else "{not json")
     inputs = ["--input", f"detect={bad}"] * (2 if twice else 1)
     out = [f"--{k}={tmp_path / k}" for k in ("json", "md", "metrics")]
     params = ["--params", str(PROJECT_ROOT / "params.yaml")]
