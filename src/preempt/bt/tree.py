@@ -174,9 +174,50 @@ def build_tree(
         raise ValueError(f"policy must be one of {POLICIES}, got {policy!r}")
     p = params if params is not None else TwistInsertParams()
     ns = f"/pbt{next(_namespaces)}"
+    insertion, loop, descend = _insertion(robot, p, ns)
+    classification = Classification(
+        "Classification",
+        robot,
+        classifier,
+        preemptive=policy == "preemptive",
+        sample_key=SAMPLE,
+        namespace=ns,
+    )
+    recorder = Recorder()
+    recording = Recording(
+        "Recording",
+        robot,
+        recorder,
+        classification,
+        sample_key=SAMPLE,
+        iteration_key=ITERATION,
+        namespace=ns,
+    )
+    root = py_trees.composites.Parallel(
+        f"Preemptive twist insert ({policy})",
+        policy=ParallelPolicy.SuccessOnSelected(children=[insertion], synchronise=False),
+        children=[classification, insertion, recording],
+    )
+    root.setup_with_descendants()
+    return PreemptiveTree(
+        root=root,
+        policy=policy,
+        namespace=ns,
+        recorder=recorder,
+        classification=classification,
+        insertion=insertion,
+        loop=loop,
+        descend=descend,
+        clock=robot.now,
+    )
+
+
+def _insertion(
+    robot: Robot, p: TwistInsertParams, ns: str
+) -> tuple[RobotClockTimeout, Loop, RobotAction]:
+    """The insertion branch under its timeout: approach, descend, then the twist loop."""
     seated = p.hole.z
     bottom = seated - p.overshoot
-
     always = py_trees.decorators.FailureIsSuccess
     above = RobotAction(
         "Move above hole", robot, move_to(p.hole.translated(dz=p.approach_height), p.approach_speed)
@@ -224,39 +265,4 @@ def build_tree(
         "Twist insert", memory=True, children=[above, descend, loop]
     )
     insertion = RobotClockTimeout("Insertion timeout", twist_insert, robot.now, p.timeout_s)
-
-    classification = Classification(
-        "Classification",
-        robot,
-        classifier,
-        preemptive=policy == "preemptive",
-        sample_key=SAMPLE,
-        namespace=ns,
-    )
-    recorder = Recorder()
-    recording = Recording(
-        "Recording",
-        robot,
-        recorder,
-        classification,
-        sample_key=SAMPLE,
-        iteration_key=ITERATION,
-        namespace=ns,
-    )
-    root = py_trees.composites.Parallel(
-        f"Preemptive twist insert ({policy})",
-        policy=ParallelPolicy.SuccessOnSelected(children=[insertion], synchronise=False),
-        children=[classification, insertion, recording],
-    )
-    root.setup_with_descendants()
-    return PreemptiveTree(
-        root=root,
-        policy=policy,
-        namespace=ns,
-        recorder=recorder,
-        classification=classification,
-        insertion=insertion,
-        loop=loop,
-        descend=descend,
-        clock=robot.now,
-    )
+    return insertion, loop, descend
