@@ -84,6 +84,7 @@ def test_code_fingerprint_follows_the_model_module_only() -> None:
     assert fcn != code_fingerprint("preempt.models.recurrent.GRUClassifier")
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_ablation_stage_tabulates_the_downstream_makespan(store_dir: Path, tmp_path: Path) -> None:
     """`preempt ablation` with `ablation=ci`: a real Hydra sweep (3 arms x 2 seeds, joblib
     launcher), its table with the downstream makespan, the comparison, the report's rows

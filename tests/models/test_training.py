@@ -200,6 +200,7 @@ def test_train_stage_requires_every_path(flag: str, store_dir: Path, tmp_path: P
     assert not (tmp_path / "models").exists()
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_multirun_grid_and_aggregation(store_dir: Path, tmp_path: Path) -> None:
     sweep = tmp_path / "sweep"
     cmd = [

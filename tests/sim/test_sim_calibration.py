@@ -102,6 +102,7 @@ def test_summary_rates_intervals_and_capture_fit(tmp_path: Path) -> None:
     assert json.loads((tmp_path / "calibration.json").read_text())["levels"][0]["attempts"] == 200
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_tiny_calibration_orders_noise_levels() -> None:
     cfg = replace(
         CFG, calibration=CalibrationConfig(noise_levels_mm=(0.0, 3.0), attempts=3, workers=1)

@@ -76,6 +76,7 @@ def test_unit_seeds_are_independent_of_order_and_distinct() -> None:
     assert unit_seed(3, "reactive", 5, 1) != unit_seed(4, "reactive", 5, 1)
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_workers_and_shards_give_the_same_attempts(tmp_path: Path) -> None:
     cfg = replace(FAST, lateral_sd=0.0015)
     units = plan_units({"training": (3, "reactive", False), "reactive": (2, "reactive", True)})
@@ -143,6 +144,7 @@ def test_collect_stage_layout_manifest_and_real_loader(tmp_path: Path) -> None:
         assert (merged / name).read_bytes() == (out / name).read_bytes()
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     params_path = _params(tmp_path, training_attempts=6, reactive_episodes=0)
     params = load_params(params_path)

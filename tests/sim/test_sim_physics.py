@@ -41,6 +41,7 @@ def test_ring_inscribed_radius_is_the_hole_radius() -> None:
     assert top[:, 0].min() == pytest.approx(g.hole_radius + g.chamfer, rel=1e-9)
 
 
+@pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_noise_free_attempts_succeed(robot: SimRobot) -> None:
     # no pose noise: only the sensor noise (and so the guarded stops) differs per seed
     successes = 0
