@@ -262,7 +262,7 @@ figures:
   formats:
   - png
   - pdf
-  font_size: 10
+  font_size: 8
   palette:
     reactive: '#E69F00'
     preemptive: '#0072B2'

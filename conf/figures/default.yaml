@@ -2,7 +2,7 @@
 # figure, from the Okabe-Ito colour-blind-safe palette (Okabe & Ito 2008).
 dpi: 200                    # PNG resolution
 formats: [png, pdf]         # every figure is written in each of these (png, pdf, svg)
-font_size: 10               # base font size (pt); titles +1, tick labels -1
+font_size: 8                # base font size (pt) at print width; titles +1, ticks -1 (>= 7)
 palette:
   reactive: "#E69F00"       # orange
   preemptive: "#0072B2"     # blue

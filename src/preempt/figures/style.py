@@ -41,6 +41,14 @@ logging.getLogger("fontTools").setLevel(logging.WARNING)
 
 FORMATS = ("png", "pdf", "svg")
 
+#: Print widths (in) of a two-column robotics paper (IEEE: 3.5 in column, 7.16 in page):
+#: every figure is drawn at one of them, so its fonts are the sizes that get printed.
+SINGLE_COLUMN_IN = 3.5
+DOUBLE_COLUMN_IN = 7.2
+PRINT_WIDTHS = {"single": SINGLE_COLUMN_IN, "double": DOUBLE_COLUMN_IN}
+#: The smallest text (pt) a figure may carry at its print width (tests/figures/test_print_size).
+MIN_FONT_PT = 7.0
+
 #: Okabe & Ito (2008), the colour-blind-safe qualitative palette.
 OKABE_ITO = {
     "orange": "#E69F00",
@@ -115,7 +123,7 @@ class Style:
 
     dpi: int = 200
     formats: tuple[str, ...] = ("png", "pdf")
-    font_size: float = 10.0
+    font_size: float = 8.0
     palette: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_PALETTE))
     edges: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_EDGES))
     outcomes: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_OUTCOMES))
@@ -158,16 +166,37 @@ class Style:
             raise KeyError(f"no colour for policy {name!r}; add it to figures.palette")
         return self.palette[name]
 
+    @property
+    def small_font(self) -> float:
+        """Tick labels, legends, annotations: one point under the base, never under 7 pt."""
+        return max(MIN_FONT_PT, self.font_size - 1)
+
+    @property
+    def large_font(self) -> float:
+        """Titles and panel letters: one point over the base."""
+        return self.font_size + 1
+
+    def print_figure(self, width: str, height_in: float, **kwargs: Any) -> tuple[Figure, Any]:
+        """`figure` at a print width (`single` 3.5 in or `double` 7.2 in) and `height_in`.
+
+        Constrained layout keeps labels inside the stated width, so the saved (tight)
+        figure is no wider than the column it is printed in and its fonts print as set.
+        """
+        if width not in PRINT_WIDTHS:
+            raise ValueError(f"print width {width!r}: one of {sorted(PRINT_WIDTHS)}")
+        kwargs.setdefault("layout", "constrained")
+        return self.figure(figsize=(PRINT_WIDTHS[width], height_in), **kwargs)
+
     def rc(self) -> dict[str, Any]:
         """matplotlib rc settings: legible fonts, no top/right spines, light grid."""
         s = self.font_size
         return {
             "font.size": s,
-            "axes.titlesize": s + 1,
+            "axes.titlesize": self.large_font,
             "axes.labelsize": s,
-            "xtick.labelsize": s - 1,
-            "ytick.labelsize": s - 1,
-            "legend.fontsize": s - 1,
+            "xtick.labelsize": self.small_font,
+            "ytick.labelsize": self.small_font,
+            "legend.fontsize": self.small_font,
             "axes.spines.top": False,
             "axes.spines.right": False,
             "axes.grid": True,
