@@ -13,7 +13,9 @@ figure's (the generated deps are the static import closure of both, checked by a
 `inputs` maps each `--input KEY` to the path its stage passes, as dvc.yaml writes it
 (`${dataset.store}` is the store of the chosen dataset); every key is required.
 `params` are the params keys the figure reads besides `figures` (the look, every
-figure's). `graphviz` figures also write `NAME.dot`, their Graphviz source.
+figure's). `graphviz` figures also write `NAME.dot`, their Graphviz source. `width` is
+the print width the figure is drawn at (`single` column or `double`, style.PRINT_WIDTHS):
+its saved PDF may be no wider, with no text under style.MIN_FONT_PT (test_print_size).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ class Figure:
     inputs: Mapping[str, str] = field(default_factory=dict)
     params: tuple[str, ...] = ()
     graphviz: bool = False
+    width: str = "double"
 
     @property
     def module_name(self) -> str:

@@ -202,6 +202,7 @@ class Style:
             "axes.grid": True,
             "grid.alpha": 0.3,
             "savefig.bbox": "tight",
+            "savefig.pad_inches": 0.02,  # a tight box stays inside the print width
             "pdf.fonttype": 42,  # embed TrueType: editable text in the PDF
             "svg.fonttype": "none",
         }
