@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from preempt import __version__
 from preempt import log as plog
 from preempt.errors import UserError
+from preempt.stages._help import HelpFormatter
 
 #: command (= its module in `preempt.stages` = its DVC stage) -> one-line help, in --help order
 COMMANDS: dict[str, str] = {
@@ -30,8 +31,10 @@ COMMANDS: dict[str, str] = {
     "ablation": "stage: the training ablation grid + table",
     "detect": "stage: early failure detection; Eq. 1 from its confusion",
     "zoo_train": "stage: train one zoo model with its budget",
+    "crossfit": "stage: K-fold cross-fit one zoo model; out-of-fold traces",
     "zoo": "stage: every zoo model, paper and CV-selected rules; the best",
-    "makespan": "makespan model: calculator, decision, stage",
+    "makespan": "makespan model: calculator, break-even, decision, stage",
+    "threshold": "choose the makespan-optimal rule from your classifier's score traces",
     "report": "stage: the results table (results.json/.md) from the metrics",
     "sim_calibration": "stage: simulated success rate vs pose noise",
     "collect": "stage: simulated BT attempts in the dataset's CSVs",
@@ -70,7 +73,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
             name,
             help=help_text,
             description=(module.__doc__ or help_text).strip(),
-            formatter_class=argparse.RawTextHelpFormatter,
+            formatter_class=HelpFormatter,
         )
         module.add_arguments(cmd)
         cmd.set_defaults(_run=module.run)

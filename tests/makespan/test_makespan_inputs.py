@@ -161,9 +161,9 @@ def test_json_files_are_json(tmp_path: Path, capsys) -> None:
     graph.write_text(
         '{\n\t"states": [{"name": "Run"}, {"name": "T", "dwell_s": 1E1},\n'
         '\t\t{"name": "Done", "absorbing": true}],\n\t"edges": [\n'
-        '\t\t{"src": "Run", "dst": "T", "prob": 1},\n'
-        '\t\t{"src": "T", "dst": "Done", "prob": 5e-1},\n'
-        '\t\t{"src": "T", "dst": "Run", "prob": 5e-1}]\n}\n'
+        '\t\t{"src": "Run", "dst": "T", "prob": 1, "kind": "success"},\n'
+        '\t\t{"src": "T", "dst": "Done", "prob": 5e-1, "kind": "success"},\n'
+        '\t\t{"src": "T", "dst": "Run", "prob": 5e-1, "kind": "failure"}]\n}\n'
     )
     assert main(["makespan", "graph", str(graph), "--json"]) == 0
     assert json.loads(capsys.readouterr().out)["time_to_absorption_continuous_s"] == 20.0
@@ -202,12 +202,12 @@ def ladder(stages: int, p: float, dwell: float = 2.0) -> dict:
     Run is visited 1 / p^N times.
     """
     states = [{"name": "Run"}] + [{"name": f"S{i}", "dwell_s": dwell} for i in range(stages)]
-    edges = [{"src": "Run", "dst": "S0", "prob": 1.0}]
+    edges = [{"src": "Run", "dst": "S0", "prob": 1.0, "kind": "success"}]
     for i in range(stages):
         nxt = f"S{i + 1}" if i < stages - 1 else "Done"
         edges += [
             {"src": f"S{i}", "dst": nxt, "prob": p, "kind": "success"},
-            {"src": f"S{i}", "dst": "Run", "prob": 1.0 - p},
+            {"src": f"S{i}", "dst": "Run", "prob": 1.0 - p, "kind": "failure"},
         ]
     return {"states": [*states, {"name": "Done", "absorbing": True}], "edges": edges}
 
@@ -253,9 +253,9 @@ def test_rare_absorption_exact_small_refused_large(monkeypatch) -> None:
 def test_unreachable_loop_is_ignored_and_reachable_one_named() -> None:
     raw = ladder(2, 0.5)
     raw["states"].append({"name": "Island", "dwell_s": 1.0})
-    raw["edges"].append({"src": "Island", "dst": "Island", "prob": 1.0})
+    raw["edges"].append({"src": "Island", "dst": "Island", "prob": 1.0, "kind": "failure"})
     assert solver.solve(spec_from_mapping(raw)).visits_of("Island") == 0.0
-    raw["edges"][0] = {"src": "Run", "dst": "Island", "prob": 1.0}
+    raw["edges"][0] = {"src": "Run", "dst": "Island", "prob": 1.0, "kind": "failure"}
     with pytest.raises(MakespanInputError, match="'Island' can be reached"):
         solver.solve(spec_from_mapping(raw))
 

@@ -227,8 +227,10 @@ def spec_from_mapping(raw: Any, source: str = "spec") -> ChainSpec:
     ```
 
     Every value is checked where it is read, and the error names it (`FILE: edges[2].prob
-    = ...`): `absorbing` must be a boolean (the string "false" is refused, not read as
-    true), numbers must be numbers, and unknown keys are refused as the typos they are.
+    = ...`): every edge needs `src`, `dst`, `prob` and `kind` (a missing kind is an
+    error, not a silent failure edge), `absorbing` must be a boolean (the string "false"
+    is refused, not read as true), numbers must be numbers, and unknown keys are refused
+    as the typos they are.
     """
     where = _keys(raw, SPEC_KEYS, source, "the spec")
     states_raw = _items(raw, "states", MAX_STATES, where)
@@ -278,11 +280,12 @@ def _state(raw: Any, where: str) -> State:
 
 def _edge(raw: Any, where: str) -> Edge:
     _keys(raw, EDGE_KEYS, where, "an edge")
-    missing = [k for k in ("src", "dst", "prob") if k not in raw]
-    if missing:
-        raise MakespanInputError(f"{where}: {missing} missing")
     kinds = [k.value for k in EdgeKind]
-    kind = raw.get("kind", EdgeKind.FAILURE.value)
+    missing = [k for k in EDGE_KEYS if k not in raw]
+    if missing:
+        hint = f" (kind: one of {sorted(kinds)})" if "kind" in missing else ""
+        raise MakespanInputError(f"{where}: {missing} missing{hint}")
+    kind = raw["kind"]
     if kind not in kinds:
         raise MakespanInputError(f"{where}.kind = {kind!r}; use one of {sorted(kinds)}")
     return Edge(

@@ -12,14 +12,18 @@ import argparse
 import json
 import math
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from preempt.columns import OUTCOMES
+from preempt.figures import breakeven as breakeven_figure
 from preempt.makespan import derive
+from preempt.makespan.breakeven import TaskPoint, break_even_all
 from preempt.makespan.decision import Observations, decide
 from preempt.makespan.params import MakespanInputError, PreemptiveParams, ReactiveParams
+from preempt.makespan.rates import UserRates
 from preempt.makespan.solver import conditional_solution, solve
 from preempt.makespan.spec import spec_from_mapping
 from preempt.makespan.summary import observed_summary, preemptive_summary, reactive_summary
@@ -58,20 +62,57 @@ def load_mapping(path: Path) -> Any:
         raise MakespanInputError(str(err)) from err
 
 
+#: The keys of a counts file (`observed`, `decide`; docs/formats.md).
+OBSERVATION_KEYS = ("counts", "times")
+
+
 def _observations(path: Path) -> Observations:
-    return Observations.from_mapping(load_mapping(path), str(path))
+    """A counts file: only `counts` and `times`, all six outcome counts (0 where none)."""
+    raw = load_mapping(path)
+    if isinstance(raw, Mapping):
+        unknown = sorted(str(k) for k in raw if k not in OBSERVATION_KEYS)
+        if unknown:
+            raise MakespanInputError(
+                f"{path}: unknown keys {unknown}; a counts file has {list(OBSERVATION_KEYS)}"
+            )
+        counts = raw.get("counts")
+        if isinstance(counts, Mapping):
+            given = {str(k).lower() for k in counts}
+            missing = [f"counts.{o}" for o in OUTCOMES if o not in given]
+            if missing:
+                raise MakespanInputError(
+                    f"{path}: {', '.join(missing)} missing; give all six outcome counts "
+                    f"{list(OUTCOMES)} (0 where none was seen)"
+                )
+    return Observations.from_mapping(raw, str(path))
+
+
+#: What each form is, printed beside its number: which one to use, and why.
+USE_DERIVED = (
+    "use the derived form: the chain's expected makespan, one step per attempt (the "
+    "paper's convention)"
+)
+USE_CONTINUOUS = (
+    "use the continuous form instead when MTS, MTF and MTN are measured from the same "
+    "attempts (then it is their measured mean makespan, by construction)"
+)
 
 
 def _words(out: dict[str, Any]) -> str:
-    """A reactive or preemptive summary in words."""
+    """A reactive or preemptive summary in words, saying which number to use."""
     if "regime" in out:
         lines = [f"Preemptive makespan (regime {out['regime']}):"]
+        printed = "Eq. 1 as printed:              "
+        why = "for comparison only: its denominator omits P_NCF"
     else:
         lines = ["Reactive makespan:"]
+        printed = "Eq. 9 as printed:              "
+        why = "equals the derived form"
     lines += [
-        f"  as printed in the paper:        {out['printed_s']:.3f} s",
-        f"  derived (step {out['step_s']:g} s per attempt): {out['derived_s']:.3f} s",
-        f"  continuous time:                {out['continuous_s']:.3f} s",
+        f"  derived (step {out['step_s']:g} s per attempt): {out['derived_s']:.3f} s   <- use this",
+        f"  continuous time:                {out['continuous_s']:.3f} s   <- use this instead "
+        "when MTS/MTF/MTN are measured from the same attempts",
+        f"  {printed} {out['printed_s']:.3f} s   ({why})",
     ]
     if "monte_carlo_s" in out:
         lines.append(
@@ -90,6 +131,11 @@ def _words(out: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _with_use(out: dict[str, Any]) -> dict[str, Any]:
+    """The summary plus `use`: which of its numbers to report, and when the other."""
+    return {**out, "use": {"derived_s": USE_DERIVED, "continuous_s": USE_CONTINUOUS}}
+
+
 def _derive(args: argparse.Namespace) -> None:
     forms = derive.forms()
     emit(forms, args.json, "\n\n".join(derive.as_text(name, f) for name, f in forms.items()))
@@ -97,15 +143,86 @@ def _derive(args: argparse.Namespace) -> None:
 
 def _reactive(args: argparse.Namespace) -> None:
     p = ReactiveParams(args.p_success, args.mts, args.mtf)
-    out = reactive_summary(p, args.simulate, args.seed, args.step_s)
+    out = _with_use(reactive_summary(p, args.simulate, args.seed, args.step_s))
     emit(out, args.json, _words(out))
+
+
+JOINT_FLAGS = tuple(f"--p-{o}" for o in OUTCOMES)
+RATE_FLAGS = ("--p-success", "--catch-rate", "--false-abort-rate")
+
+
+def _given(args: argparse.Namespace, flags: tuple[str, ...]) -> list[str]:
+    return [f for f in flags if getattr(args, f[2:].replace("-", "_"), None) is not None]
+
+
+def user_rates(args: argparse.Namespace) -> UserRates:
+    """The rates form of the flags (`preempt.makespan.rates`), each rate checked."""
+    undecided = 0.0 if args.undecided_rate is None else args.undecided_rate
+    on_success, on_failure = args.undecided_success_rate, args.undecided_failure_rate
+    return UserRates(
+        args.p_success,
+        catch_rate=args.catch_rate,
+        false_abort_rate=args.false_abort_rate,
+        undecided_success_rate=undecided if on_success is None else on_success,
+        undecided_failure_rate=undecided if on_failure is None else on_failure,
+    )
+
+
+def preemptive_params(args: argparse.Namespace) -> PreemptiveParams:
+    """The preemptive inputs from EITHER the rates flags OR the six joint P_X flags."""
+    joint, rates = _given(args, JOINT_FLAGS), _given(args, RATE_FLAGS)
+    undecided = _given(
+        args, ("--undecided-rate", "--undecided-success-rate", "--undecided-failure-rate")
+    )
+    if joint and (rates or undecided):
+        raise MakespanInputError(
+            f"give the classifier either as rates ({', '.join(rates + undecided)}) or as joint "
+            f"probabilities ({', '.join(joint)}), not both"
+        )
+    if joint:
+        missing = [f for f in JOINT_FLAGS if f not in joint]
+        if missing:
+            raise MakespanInputError(
+                f"the joint form needs all six P_X: {' '.join(missing)} missing"
+            )
+        probs = (args.p_tp, args.p_fn, args.p_tn, args.p_fp, args.p_ncs, args.p_ncf)
+        return PreemptiveParams(*probs, args.mts, args.mtf, args.mtn)
+    missing = [f for f in RATE_FLAGS if f not in rates]
+    if missing:
+        raise MakespanInputError(
+            f"give the classifier: {' '.join(missing)} missing "
+            "(or the six joint --p-tp ... --p-ncf)"
+        )
+    return user_rates(args).joint(args.mts, args.mtf, args.mtn)
 
 
 def _preemptive(args: argparse.Namespace) -> None:
-    probs = (args.p_tp, args.p_fn, args.p_tn, args.p_fp, args.p_ncs, args.p_ncf)
-    p = PreemptiveParams(*probs, args.mts, args.mtf, args.mtn)
-    out = preemptive_summary(p, args.simulate, args.seed, args.step_s)
+    p = preemptive_params(args)
+    out = _with_use(preemptive_summary(p, args.simulate, args.seed, args.step_s))
     emit(out, args.json, _words(out))
+
+
+def _breakeven(args: argparse.Namespace) -> None:
+    point = TaskPoint(user_rates(args), args.mts, args.mtf, args.mtn)
+    results = break_even_all(point, args.step_s)
+    out: dict[str, Any] = {
+        "inputs": {**asdict(point.rates), "mts_s": args.mts, "mtf_s": args.mtf, "mtn_s": args.mtn},
+        "step_s": args.step_s,
+        "saving_now_s": results[0].saving_now_s,
+        "axes": {r.axis: r.as_dict() for r in results},
+    }
+    now = results[0].saving_now_s
+    lines = [
+        f"At your point preemption {'saves' if now > 0 else 'does NOT save'} {now:+.3f} s per "
+        f"episode (derived makespans, step {args.step_s:g} s). Each axis alone, the others held:"
+    ]
+    for r in results:
+        roots = ", ".join(f"{v:.4g}" for v in r.break_even) or "none in range"
+        lines.append(f"  {r.axis} (now {r.value:.4g}): break-even {roots}; {r.verdict()}")
+    if args.plot is not None:
+        out["plot"] = str(breakeven_figure.draw(point, args.plot, args.step_s))
+        lines.append(f"region plotted: {out['plot']}")
+    emit(out, args.json, "\n".join(lines))
 
 
 def _observed(args: argparse.Namespace) -> None:
@@ -170,6 +287,7 @@ CALCULATORS: dict[str, Callable[[argparse.Namespace], None]] = {
     "derive": _derive,
     "reactive": _reactive,
     "preemptive": _preemptive,
+    "breakeven": _breakeven,
     "observed": _observed,
     "decide": _decide,
     "graph": _graph,

@@ -4,12 +4,15 @@ Subcommands:
   derive      print the closed forms derived from the chains and compare with Eq. 9 / Eq. 1
   reactive    expected makespan of your own task without a predictor
   preemptive  expected makespan with a predictor that aborts on a negative classification
+  breakeven   the classifier quality at which preemption starts to pay, along each axis
   observed    the same from observed outcome counts and mean times (YAML/JSON file)
   decide      posterior probability that preemption is faster, from observed counts
   graph       expected time to absorption of any small retry graph (YAML/JSON spec)
   stage       the DVC stage `makespan`: the model at the experiment, the Fig. 6 sweep table
 
-Times are in seconds; probabilities are joint per attempt (count of X over all attempts).
+Times are in seconds. A classifier is given as rates (share of failures caught, share of
+successes wrongly aborted, share left undecided: `preempt.makespan.rates`) or as the
+paper's joint per-attempt probabilities (count of X over all attempts).
 Every value is checked: a number out of its range is refused with the range (exit 2), and
 no result is printed that is not a finite number.
 
@@ -40,6 +43,7 @@ from preempt.makespan.decision import (
 from preempt.makespan.formulas import PAPER_STEP_S
 from preempt.makespan.params import MAX_DRAWS, MAX_PRIOR_ALPHA, MAX_TIME_S, MakespanInputError
 from preempt.numfmt import sci
+from preempt.stages._help import HelpFormatter
 from preempt.stages._makespan_calc import CALCULATORS
 from preempt.stages.arguments import PROBABILITY, SEED, SEED_RANGE, integer, real
 
@@ -61,10 +65,6 @@ OUTCOME_NAMES = (
 )
 
 
-class _Help(argparse.ArgumentDefaultsHelpFormatter, argparse.RawDescriptionHelpFormatter):
-    """Defaults in --help, and the description (with its Example) as written."""
-
-
 def _shell_lines(command: str, width: int = 84) -> str:
     """`command` over lines of at most `width`, broken before a flag, joined by `\\`."""
     lines = [""]
@@ -84,7 +84,7 @@ def _subcommand(
         help=help_text,
         description=f"{textwrap.fill(description, 88)}\n\nExample:\n  "
         + _shell_lines(f"preempt makespan {name} {example}"),
-        formatter_class=_Help if name != "stage" else argparse.RawDescriptionHelpFormatter,
+        formatter_class=HelpFormatter,
     )
 
 
@@ -151,27 +151,99 @@ def _add_reactive(sub: Any) -> None:
     _add_json(r)
 
 
+def _add_rates(p: argparse.ArgumentParser, required: bool) -> None:
+    """The task's success rate and the classifier's rates (`preempt.makespan.rates`)."""
+    p.add_argument(
+        "--p-success",
+        type=real(0.0, 1.0, low_open=True),
+        required=required,
+        metavar="P",
+        help="rates form: P(attempt succeeds), in (0, 1]",
+    )
+    for flag, what in (
+        ("--catch-rate", "share of FAILURES the classifier aborts, P(Neg | failure)"),
+        ("--false-abort-rate", "share of SUCCESSES it aborts, P(Neg | success)"),
+    ):
+        p.add_argument(
+            flag, type=PROBABILITY, required=required, metavar="RATE", help=f"{what}, in [0, 1]"
+        )
+    p.add_argument(
+        "--undecided-rate",
+        type=PROBABILITY,
+        default=None,
+        metavar="RATE",
+        help="share of attempts (of either outcome) left unclassified, in [0, 1] (default 0)",
+    )
+    for outcome, plural in (("success", "successes"), ("failure", "failures")):
+        p.add_argument(
+            f"--undecided-{outcome}-rate",
+            type=PROBABILITY,
+            default=None,
+            metavar="RATE",
+            help=f"the same for {plural} only (overrides --undecided-rate), in [0, 1]",
+        )
+
+
 def _add_preemptive(sub: Any) -> None:
     p = _subcommand(
         sub,
         "preemptive",
         "makespan with a failure predictor (Eq. 1)",
-        "Expected makespan when attempts are aborted on a negative classification. The "
-        "six P_X are joint per-attempt probabilities summing to 1.",
-        "--p-tp 0.3 --p-fn 0.05 --p-tn 0.25 --p-fp 0.05 --p-ncs 0.15 --p-ncf 0.2 "
-        "--mts 40 --mtf 60 --mtn 36.26",
+        "Expected makespan when attempts are aborted on a negative classification. Give "
+        "the classifier EITHER as rates (--p-success, --catch-rate, --false-abort-rate, "
+        "--undecided-rate: shares of the successes / failures, converted by "
+        "preempt.makespan.rates) OR as the six joint per-attempt P_X summing to 1 "
+        "(--p-tp ... --p-ncf). The answer to use is the derived form; see docs/makespan.md.",
+        "--p-success 0.6 --catch-rate 0.85 --false-abort-rate 0.10 --undecided-rate 0.05 "
+        "--mts 20 --mtf 45 --mtn 8",
     )
+    _add_rates(p, required=False)
     for name, what in OUTCOME_NAMES:
-        p.add_argument(f"--p-{name}", type=PROBABILITY, required=True, help=f"P({what}), in [0, 1]")
+        p.add_argument(
+            f"--p-{name}",
+            type=PROBABILITY,
+            default=None,
+            metavar="P",
+            help=f"joint form: P({what}), in [0, 1]",
+        )
     _add_task_times(p)
+    _add_mtn(p)
+    _add_sim(p)
+    _add_json(p)
+
+
+def _add_mtn(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--mtn",
         type=TIME,
         required=True,
-        help=f"mean time to negative, s, in (0, {sci(MAX_TIME_S)}]",
+        help=f"mean time to a negative classification, s, in (0, {sci(MAX_TIME_S)}]",
     )
-    _add_sim(p)
-    _add_json(p)
+
+
+def _add_breakeven(sub: Any) -> None:
+    b = _subcommand(
+        sub,
+        "breakeven",
+        "how good must the classifier be before preemption pays?",
+        "Varies each quality you control alone (catch rate, false-abort rate, undecided "
+        "share, decision time MTN, and the task's success rate), the others held at your "
+        "point, and prints where the saving (derived makespans) changes sign and where "
+        "preemption pays. --plot FILE.png draws the region.",
+        "--p-success 0.6 --catch-rate 0.85 --false-abort-rate 0.10 --mts 20 --mtf 45 "
+        "--mtn 8 --plot breakeven.png",
+    )
+    _add_rates(b, required=True)
+    _add_task_times(b)
+    _add_mtn(b)
+    b.add_argument(
+        "--step-s",
+        type=STEP,
+        default=PAPER_STEP_S,
+        help=f"discrete time step per attempt, s, in [0, {sci(MAX_TIME_S)}]",
+    )
+    b.add_argument("--plot", type=Path, default=None, metavar="FILE.png", help="draw the region")
+    _add_json(b)
 
 
 def _add_observed(sub: Any) -> None:
@@ -280,6 +352,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         _add_derive,
         _add_reactive,
         _add_preemptive,
+        _add_breakeven,
         _add_observed,
         _add_decide,
         _add_graph,
