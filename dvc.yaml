@@ -77,7 +77,7 @@ stages:
       - data.sample_period_s
       - stats
       - seed
-    metrics:
+    outs:
       - metrics/experiment_stats.json:
           cache: false
 
@@ -138,7 +138,6 @@ stages:
       - models
       - checkpoints/train:
           persist: true
-    metrics:
       - metrics/train.json:
           cache: false
       - metrics/train_live/metrics.json:
@@ -215,7 +214,6 @@ stages:
           cache: false
       - metrics/ablation/summary.md:
           cache: false
-    metrics:
       - metrics/ablation/summary.json:
           cache: false
       - metrics/ablation/comparison.json:
@@ -260,11 +258,10 @@ stages:
       - src/preempt/makespan/sweep.py
     params:
       - makespan
-    metrics:
-      - metrics/makespan.json:
-          cache: false
     outs:
       - metrics/makespan_sweep.csv:
+          cache: false
+      - metrics/makespan.json:
           cache: false
 
   # Early failure detection: the trained detector with the paper's rule (conf/detect) on
@@ -315,13 +312,12 @@ stages:
       - data.sample_period_s
       - stats.time_source
       - seed
-    metrics:
-      - metrics/detect.json:
-          cache: false
     outs:
       - metrics/detect_decisions.csv:
           cache: false
       - metrics/detect_operating_point.json:
+          cache: false
+      - metrics/detect.json:
           cache: false
 
   # The model zoo (issue 5, "Better than the paper"): each rival trained with its budget
@@ -386,7 +382,6 @@ stages:
         - seed
       outs:
         - models_zoo/${item}
-      metrics:
         - metrics/zoo_train/${item}.json:
             cache: false
 
@@ -444,13 +439,12 @@ stages:
       - data.sample_period_s
       - stats.time_source
       - seed
-    metrics:
-      - metrics/zoo.json:
-          cache: false
     outs:
       - metrics/zoo.csv:
           cache: false
       - metrics/zoo_curves.json:
+          cache: false
+      - metrics/zoo.json:
           cache: false
 
   sim_calibration:
@@ -483,11 +477,10 @@ stages:
     params:
       - sim
       - seed
-    metrics:
-      - metrics/sim/calibration.json:
-          cache: false
     outs:
       - metrics/sim/calibration.csv:
+          cache: false
+      - metrics/sim/calibration.json:
           cache: false
 
   # Simulated attempts of the behaviour tree in the dataset's layout (sizes in
@@ -548,7 +541,6 @@ stages:
       - data.experiments
     outs:
       - data/sim/raw
-    metrics:
       - metrics/sim/collect.json:
           cache: false
 
@@ -634,7 +626,6 @@ stages:
           cache: false
       - metrics/sim/closed_loop_attempts.csv:
           cache: false
-    metrics:
       - metrics/sim/closed_loop.json:
           cache: false
 
@@ -647,7 +638,7 @@ stages:
       --input sim_closed_loop=metrics/sim/closed_loop.json
       --input makespan=metrics/makespan.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
-      --metrics paper_figures/metrics.json
+      --metrics paper_figures/metrics.json --headline paper_figures/headline.json
     deps:
       - metrics/experiment_stats.json
       - metrics/ablation/summary.json
@@ -694,13 +685,18 @@ stages:
       - ablation.stream.max_epochs
       - ablation.windows.max_epochs
       - sim.lateral_sd
+    # the project's one metrics file: the paper's headline numbers (preempt.report.rows.HEADLINE),
+    # so that `dvc metrics show` and `dvc exp show` fit in a terminal; every other number is
+    # an output (metrics.json: every row; results.md: the table)
     metrics:
-      - paper_figures/results.json:
-          cache: false
-      - paper_figures/metrics.json:
+      - paper_figures/headline.json:
           cache: false
     outs:
       - paper_figures/results.md:
+          cache: false
+      - paper_figures/results.json:
+          cache: false
+      - paper_figures/metrics.json:
           cache: false
 
   # Paper figures: one stage per figure, named after it, each depending on exactly the
@@ -1500,3 +1496,32 @@ stages:
           cache: false
 
   # ---- end of the generated figure stages ----
+
+# `dvc plots show` / `dvc plots diff` (HEAD against an experiment): the training curves the
+# train stage's DVCLive logger writes, and the Fig. 6 sweep of the makespan model (one panel
+# per swept parameter, template .dvc/plots/sweep.json). The page goes to dvc_plots/ (ignored).
+plots:
+  - training_loss:
+      template: linear
+      x: step
+      y:
+        metrics/train_live/plots/metrics/train/loss.tsv: loss
+        metrics/train_live/plots/metrics/val/loss.tsv: loss
+      title: Training and validation loss
+      y_label: loss
+  - validation_auc:
+      template: linear
+      x: step
+      y:
+        metrics/train_live/plots/metrics/val/attempt_auc.tsv: attempt_auc
+        metrics/train_live/plots/metrics/val/window_auc.tsv: window_auc
+      title: Validation ROC AUC (per attempt and per window)
+      y_label: AUC
+  - makespan_sweep:
+      template: sweep
+      x: value
+      y:
+        metrics/makespan_sweep.csv: saved_pct
+      title: Makespan saved by preemption as each parameter sweeps (Fig. 6)
+      x_label: parameter value
+      y_label: saved (%)

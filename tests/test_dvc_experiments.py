@@ -10,6 +10,7 @@ mirror; CI has it.
 from __future__ import annotations
 
 import json
+import subprocess
 import time
 from pathlib import Path
 from typing import Any
@@ -37,7 +38,8 @@ def _dvc(repo: Path, mirror: Path, *args: str, timeout: float = 600) -> str:
 
 
 def _experiments(repo: Path, mirror: Path) -> list[dict[str, Any]]:
-    """Every experiment row of `dvc exp show --json` (not the baseline): name, params, metrics."""
+    """Every experiment of `dvc exp show --json` (not the baseline): name, params, and its
+    metrics/train.json (an output, not a DVC metric: read from the experiment's commit)."""
     shown = json.loads(_dvc(repo, mirror, "exp", "show", "--json"))
     rows = []
     for commit in shown:
@@ -45,8 +47,16 @@ def _experiments(repo: Path, mirror: Path) -> list[dict[str, Any]]:
             for rev in exp.get("revs") or []:
                 data = rev.get("data") or {}
                 params = (data.get("params") or {}).get("params.yaml", {}).get("data", {})
-                metrics = (data.get("metrics") or {}).get("metrics/train.json", {}).get("data", {})
-                rows.append({"name": rev.get("name"), "params": params, "metrics": metrics})
+                train = subprocess.run(
+                    ["git", "show", f"{rev['rev']}:metrics/train.json"],
+                    cwd=repo,
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                ).stdout
+                rows.append(
+                    {"name": rev.get("name"), "params": params, "metrics": json.loads(train)}
+                )
     return rows
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from preempt.paths import PROJECT_ROOT
 from preempt.report import rows as results
 
 
@@ -46,3 +47,24 @@ def test_read_names_bad_file(tmp_path: Path) -> None:
     bad.write_text("{}")
     with pytest.raises(results.ResultsError, match=r"bad\.json"):
         results.Fragment.read(bad)
+
+
+def test_headline_is_the_reproduced_value_of_its_rows() -> None:
+    table = results.Fragment(
+        rows=[
+            results.Row(row_id, "q", 1.0, float(i), "s")
+            for i, row_id in enumerate(results.HEADLINE.values())
+        ]
+    )
+    assert list(results.headline(table).values()) == [
+        float(i) for i in range(len(results.HEADLINE))
+    ]
+    with pytest.raises(results.ResultsError, match="eq1_error_pct"):
+        results.headline(results.Fragment(rows=table.rows[:-1]))
+
+
+def test_committed_headline_matches_the_committed_table() -> None:
+    figures = PROJECT_ROOT / "paper_figures"
+    keyed = json.loads((figures / "metrics.json").read_text())
+    headline = json.loads((figures / "headline.json").read_text())
+    assert headline == {k: keyed[row_id]["reproduced"] for k, row_id in results.HEADLINE.items()}

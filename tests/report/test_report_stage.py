@@ -17,7 +17,7 @@ def test_a_bad_metrics_input_is_one_line(
     bad = tmp_path / "detect.json"
     bad.write_text("{}" if twice else "{not json")
     inputs = ["--input", f"detect={bad}"] * (2 if twice else 1)
-    out = [f"--{k}={tmp_path / k}" for k in ("json", "md", "metrics")]
+    out = [f"--{k}={tmp_path / k}" for k in ("json", "md", "metrics", "headline")]
     params = ["--params", str(PROJECT_ROOT / "params.yaml")]
     assert cli.main(["report", *inputs, *params, *out]) == 2
     assert ("given twice" if twice else "cannot read metrics") in caplog.text

@@ -2,8 +2,9 @@
 
 Each `preempt.report.<stage>` module builds a *fragment* (a list of rows plus optional
 Markdown sections, such as the algebra behind a discrepancy) from its stage's metrics;
-the `report` stage merges them into `paper_figures/results.json` (a list of rows,
-declared as DVC metrics) and renders `paper_figures/results.md`. A row id appears once.
+the `report` stage merges them into `paper_figures/results.json` (a list of rows) and
+renders `paper_figures/results.md`; `HEADLINE` picks the few numbers that DVC lists as the
+project's metrics (`paper_figures/headline.json`). A row id appears once.
 """
 
 from __future__ import annotations
@@ -138,6 +139,29 @@ def render_markdown(table: Fragment) -> str:
 def keyed(table: Fragment) -> dict[str, dict[str, float | None]]:
     """`{id: {reproduced, paper}}`: the shape `dvc metrics show` can list (it skips lists)."""
     return {r.id: {"reproduced": r.reproduced, "paper": r.paper} for r in table.rows}
+
+
+#: The paper's headline numbers, the one file declared as DVC metrics: short key -> row id.
+#: Few and short enough that `dvc metrics show` and `dvc exp show` fit in a terminal; the
+#: detector-dependent ones (eq1_*) are what a model experiment moves. Every other number is
+#: in metrics.json and results.md.
+HEADLINE: dict[str, str] = {
+    "reactive_s": "reactive_makespan_mean_s",
+    "preemptive_s": "preemptive_makespan_mean_s",
+    "saving_pct": "makespan_savings_pct",
+    "eq9_err_pct": "eq9_error_pct",
+    "eq1_pred_s": "eq1_predicted_preemptive_s",
+    "eq1_err_pct": "eq1_error_pct",
+}
+
+
+def headline(table: Fragment) -> dict[str, float | None]:
+    """The reproduced value of each `HEADLINE` row, by its short key."""
+    reproduced = {r.id: r.reproduced for r in table.rows}
+    missing = sorted(set(HEADLINE.values()) - set(reproduced))
+    if missing:
+        raise ResultsError(f"headline rows missing from the table: {', '.join(missing)}")
+    return {key: reproduced[row_id] for key, row_id in HEADLINE.items()}
 
 
 def write_table(

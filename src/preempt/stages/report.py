@@ -3,12 +3,14 @@
 Builds each section of `preempt.report` (in its `SECTIONS` order) from the metrics JSON
 named by `--input KEY=PATH`, merges them, and writes `paper_figures/results.json` (a list
 of rows `{id, quantity, paper, reproduced, unit, note}`), its rendering `results.md` and
-the keyed metrics file that `dvc metrics show` lists.
+the keyed metrics file (every row's reproduced and paper value), and the headline numbers
+(`preempt.report.rows.HEADLINE`), the one file DVC declares as metrics.
 
 Example:
   preempt report --input experiment_stats=metrics/experiment_stats.json \\
       --params params.yaml --json paper_figures/results.json \\
-      --md paper_figures/results.md --metrics paper_figures/metrics.json
+      --md paper_figures/results.md --metrics paper_figures/metrics.json \\
+      --headline paper_figures/headline.json
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from preempt import config
+from preempt import config, io
 from preempt.errors import UserError
 from preempt.report import SECTIONS
 from preempt.report import rows as results
@@ -47,7 +49,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", type=Path, required=True, help="results.json to write")
     parser.add_argument("--md", type=Path, required=True, help="results.md to write")
     parser.add_argument(
-        "--metrics", type=Path, required=True, help="{id: {reproduced, paper}} for dvc metrics"
+        "--metrics", type=Path, required=True, help="{id: {reproduced, paper}} of every row"
+    )
+    parser.add_argument(
+        "--headline", type=Path, required=True, help="the headline numbers: dvc metrics"
     )
 
 
@@ -74,7 +79,9 @@ def run(args: argparse.Namespace) -> int:
     built = build(read_inputs(args.input), params)
     table = results.merge(built)
     missing = [r.id for r in table.rows if r.reproduced is None]
+    headline = results.headline(table)
     results.write_table(table, args.json, args.md, args.metrics)
+    io.write_json(args.headline, headline)
     log.info("wrote %s and %s: %d rows", args.json, args.md, len(table.rows))
     if missing:
         log.warning("rows without a reproduced value: %s", ", ".join(missing))
