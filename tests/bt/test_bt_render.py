@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from preempt.bt.render import have_dot, render_tree, twist_insert_dot
+from preempt.bt.render import NodeKind, have_dot, render_tree, tree_nodes, twist_insert_dot
 
 NODES = [
     "Preemptive twist insert (preemptive)",
@@ -78,3 +78,26 @@ def test_render_writes_dot_and_png_when_graphviz_exists(tmp_path: Path) -> None:
         "fig4c_behavior_tree.png",
         "fig4c_behavior_tree.svg",
     ]
+
+
+def test_tree_nodes_describe_every_node_in_plain_words() -> None:
+    nodes = tree_nodes()
+    assert [n.name for n in nodes if n.parent == "Insertion iteration"] == [
+        "Twist sign",
+        "Twist angle",
+        "Loop relief",
+        "Always succeed (push)",
+        "At Z",
+    ]  # tick order
+    assert sorted(n.name for n in nodes) == sorted(NODES)
+    kind = {n.name: n.kind for n in nodes}
+    assert kind["Twist sign"] is kind["Twist angle"] is NodeKind.EXPRESSION
+    assert kind["Always succeed (lift)"] is NodeKind.ALWAYS_SUCCEED
+    assert kind["At Z"] is NodeKind.CONDITION and kind["Lift 1 mm"] is NodeKind.ACTION
+    label = {n.name: n.label for n in nodes}
+    assert label["Loop (N=6)"] == "Repeat until success,\nat most 6 times"  # from the node's N
+    assert label["Insertion timeout"].startswith("Fail after 120 s")
+    sign = next(n for n in nodes if n.name == "Twist sign")
+    assert sign.expression == "twist_sign =\n1 if $iteration % 2 == 0 else -1"
+    reactive = {n.name: n.label for n in tree_nodes("reactive")}
+    assert "only logs" in reactive["Classification"] and "stops" in label["Classification"]

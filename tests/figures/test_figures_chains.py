@@ -7,8 +7,9 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from PIL import Image
 
-from preempt.figures import chains
+from preempt.figures import chains, graph
 from preempt.figures.style import Style
 from preempt.makespan import chains as mc
 
@@ -31,10 +32,10 @@ def _edges(dot: str) -> list[tuple[str, str, str]]:
 
 @pytest.mark.parametrize("name", sorted(chains.FIGURES))
 def test_one_dot_edge_per_chain_edge_with_its_style(name: str) -> None:
-    policy, view = chains.FIGURES[name]
+    policy, view, _ = chains.FIGURES[name]
     spec = chains.spec_for(policy)
     style = Style()
-    dot = chains.chain_dot(spec, view, {}, style)
+    dot = chains.chain_dot(spec, view, {}, style, chains.alternative_for(policy, view))
     drawn = [e for e in _edges(dot) if "chain_edge=true" in e[2]]
     assert sorted((s, d) for s, d, _ in drawn) == sorted((e.src, e.dst) for e in spec.edges)
     for (src, dst, attrs), edge in zip(drawn, spec.edges, strict=True):
@@ -42,7 +43,7 @@ def test_one_dot_edge_per_chain_edge_with_its_style(name: str) -> None:
         assert f'kind="{edge.kind.value}"' in attrs
         assert f'color="{style.edges[edge.kind.value]}"' in attrs
         assert f'class="{chains.PATTERN[edge.kind]}"' in attrs
-    loops = [e for e in _edges(dot) if "chain_edge=false" in e[2]]
+    loops = [e for e in _edges(dot) if 'kind="dwell"' in e[2]]
     if view == "mdp":
         assert loops == []
     else:  # one stay self-loop per outcome state with a dwell time (not Run)
@@ -71,7 +72,7 @@ def test_numbers_only_where_measured() -> None:
     values = chains.chain_values({"operating_point": measured})
     assert values["MTN"] == 20.0 and values["p_TP"] == pytest.approx(0.3)
     dot = chains.chain_dot(mc.reactive_chain(), "mjp", chains.chain_values(MAKESPAN), Style())
-    assert "p_S = 0.4" in dot and "1/MTF = 0.0143" in dot and "1 - 1/MTS = 0.967" in dot
+    assert "p_S = 0.400" in dot and "1/MTF = 0.014" in dot and "1 - 1/MTS = 0.967" in dot
 
 
 def test_mdp_cost_labels_name_the_path_cost() -> None:
@@ -80,6 +81,41 @@ def test_mdp_cost_labels_name_the_path_cost() -> None:
     assert cost[("TP", "Done")] == "+MTS"
     assert cost[("TN", "Run")] == "+MTN" and cost[("FN", "Run")] == "+MTN"
     assert cost[("FP", "Run")] == "+MTF" and cost[("Run", "TP")] == "p_TP"
+
+
+def test_mdp_2b_offers_abort_or_continue_at_a_negative_classification() -> None:
+    # the paper's MDP "with multiple policy choices": in FN and TN (predicted Neg) the robot
+    # aborts (+MTN, the preemptive chain) or continues to the attempt's end (never-abort chain)
+    values = chains.chain_values(
+        {"operating_point": {**MAKESPAN["operating_point"], "predictor_is_placeholder": False}}
+    )
+    edges = chains.drawn_edges(
+        mc.preemptive_chain(), "mdp", values, chains.alternative_for("preemptive", "mdp")
+    )
+    acts = {(e.src, e.dst, e.action): e for e in edges if e.action}
+    assert sorted(acts) == [
+        ("FN", "Done", "continue"),
+        ("FN", "Run", "abort"),
+        ("TN", "Run", "abort"),
+        ("TN", "Run", "continue"),
+    ]
+    assert acts[("FN", "Run", "abort")].label == "abort: +MTN = 20.0 s"
+    assert acts[("FN", "Done", "continue")].label == "continue: +MTS = 30.0 s"
+    assert acts[("TN", "Run", "continue")].label == "continue: +MTF = 70.0 s"
+    assert acts[("FN", "Run", "abort")].taken and not acts[("FN", "Done", "continue")].taken
+    assert not any(e.action for e in chains.drawn_edges(mc.reactive_chain(), "mdp", values))
+
+
+def test_numbers_have_one_format_per_quantity() -> None:
+    values = chains.chain_values(MAKESPAN)
+    labels = [e.label for e in chains.drawn_edges(mc.reactive_chain(), "mdp", values)]
+    assert labels == ["p_S = 0.400", "p_F = 0.600", "+MTS = 30.0 s", "+MTF = 70.0 s"]
+
+
+def test_2a_says_the_paper_swaps_p_s_and_p_f() -> None:
+    note = chains.note_for("fig2a_mdp_reactive", {"p_S": 0.498, "p_F": 0.502})
+    assert "$p_S$ = 0.498, $p_F$ = 0.502" in note  # the data
+    assert "$p_S$ = 0.502, $p_F$ = 0.498" in note and "swapped" in note  # the print
 
 
 def test_bad_makespan_json_is_named() -> None:
@@ -94,3 +130,13 @@ def test_chain_figure_png(
     written = chains.make(name, tmp_path / name, style, MAKESPAN)
     assert set(written) == {"dot", "png"}
     readable_png(written["png"])
+    width_in = Image.open(written["png"]).size[0] / style.dpi
+    assert width_in <= chains.FIGURES[name][2] + 0.02  # drawn at its print width
+
+
+def test_labels_lie_on_or_beside_their_edge() -> None:
+    # a label Graphviz put away from its (re-routed) edge is moved onto the edge
+    pos = "e,100,0 0,0 30,0 70,0 95,0"
+    assert graph.label_position(pos, (50.0, 8.0), (20.0, 10.0)) == (50.0, 8.0)  # beside
+    x, y = graph.label_position(pos, (50.0, 40.0), (20.0, 10.0))  # far: onto the edge
+    assert y == pytest.approx(0.0) and x == pytest.approx(50.0, abs=3.0)
