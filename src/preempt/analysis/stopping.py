@@ -36,6 +36,7 @@ threshold, ends the watching: the attempt runs to its end.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -326,3 +327,20 @@ def solve(
         v = m
     assert best is not None
     return Solution(best[1], best[0], False, path)
+
+
+def out_of_fold(
+    traces: Traces,
+    fold: np.ndarray,
+    fit_apply: Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Pooled out-of-fold decisions: for each fold f, `fit_apply(weight)` fits a policy on
+    the attempts outside f (weight 1, the others 0) and decides every attempt; the fold's
+    own attempts keep those decisions."""
+    code = np.zeros(traces.n, dtype=np.int8)
+    time = np.full(traces.n, np.nan)
+    for f in np.unique(fold):
+        held = fold == f
+        c, t = fit_apply((~held).astype(np.float64))
+        code[held], time[held] = c[held], t[held]
+    return code, time
