@@ -149,6 +149,57 @@ zoo:
     folds: 5
     seed: 0
   max_attempts: null
+  crossfit:
+    folds: 5
+    seed: 0
+    max_attempts: null
+    refit: true
+    calibration:
+      methods:
+      - identity
+      - temperature
+      - platt
+      - isotonic
+      weighting: attempt
+      bins: 10
+  policies:
+    stopping:
+      stop:
+        horizon: any
+        commit: false
+      stop_commit:
+        horizon: any
+        commit: true
+      stop_issue:
+        horizon: end
+        commit: false
+      stop_issue_commit:
+        horizon: end
+        commit: true
+    restart_cost_s: 0.0
+    fixed_point:
+      iterations: 50
+      tolerance_s: 1.0e-06
+    timed_threshold:
+      edges_s:
+      - 10.0
+      - 15.0
+      - 20.0
+      - 30.0
+      - 45.0
+      thresholds:
+        start: 0.3
+        stop: 0.99
+        step: 0.01
+        extra:
+        - 0.9925
+        - 0.995
+        - 0.9975
+        - 0.999
+      rounds: 3
+    bootstrap:
+      replicates: 2000
+      confidence: 0.95
 makespan:
   step_s: 1.0
   seed: 0

@@ -21,3 +21,12 @@ selection:
   start_offsets: [0, 50, 100]
   folds: 3
 max_attempts: 40
+crossfit:
+  folds: 3
+  max_attempts: 24        # a CI-sized cross-fit: 3 folds of 8 attempts
+policies:
+  timed_threshold:
+    edges_s: [10.0, 20.0]
+    thresholds: {start: 0.5, stop: 0.95, step: 0.05, extra: [0.99]}
+    rounds: 2
+  bootstrap: {replicates: 200, confidence: 0.95}

@@ -29,3 +29,36 @@ selection:
   seed: ${seed}
 # evaluate on at most this many attempts per set (null = all; the CI config sets it)
 max_attempts: null
+# cross-fitting (stage crossfit NAME, preempt.training.crossfit): K outcome-stratified
+# folds over the training attempts, each fold's model trained without its fold; the
+# out-of-fold traces are what calibration (and the policy search) is fitted on
+crossfit:
+  folds: 5
+  seed: ${seed}
+  max_attempts: null      # null = every training attempt with a window
+  refit: true             # also one model on all of them, beside the fold ensemble
+  calibration:
+    methods: [identity, temperature, platt, isotonic]
+    weighting: attempt    # each attempt's windows weigh 1 in all (or: window)
+    bins: 10              # reliability bins / ECE
+# decision policies beside the fixed rules (preempt.analysis.policies; docs/stopping.md),
+# fitted on the training traces with the selection's folds, judged once on verification
+policies:
+  # makespan-optimal stopping: horizon any = the full rule, end = issue 17's inequality
+  # (abort vs never abort); commit = the paper's Pos (P(success) > detect.threshold) ends
+  # the watching
+  stopping:
+    stop: {horizon: any, commit: false}
+    stop_commit: {horizon: any, commit: true}
+    stop_issue: {horizon: end, commit: false}
+    stop_issue_commit: {horizon: end, commit: true}
+  # extra cost of an abort over a natural failure (s); 0 = the makespan's own convention
+  restart_cost_s: 0.0
+  fixed_point: {iterations: 50, tolerance_s: 1.0e-6}
+  # θ(t): one abort threshold per bin of time since the attempt's first sample
+  timed_threshold:
+    edges_s: [10.0, 15.0, 20.0, 30.0, 45.0]
+    thresholds: {start: 0.3, stop: 0.99, step: 0.01, extra: [0.9925, 0.995, 0.9975, 0.999]}
+    rounds: 3
+  # episode bootstrap of the verification attempts (same replicates for every policy)
+  bootstrap: {replicates: 2000, confidence: 0.95}

@@ -1,0 +1,197 @@
+"""K-fold cross-fitting on tiny data: folds, honesty (a fold never sees its own attempts),
+out-of-fold traces, the fold ensemble, and the `crossfit` stage's files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+from builders import tiny_store
+
+from preempt import config
+from preempt.analysis import calibration, oof
+from preempt.cli import main as cli_main
+from preempt.data.store import Store
+from preempt.detect.scorer import load_scorer
+from preempt.io import MARKER
+from preempt.training import crossfit
+
+from .conftest import tiny_params
+
+ONE_EPOCH = ("train.trainer.max_epochs=1", "train.trainer.limit_train_batches=2")
+
+
+@pytest.fixture(scope="module")
+def cf_store() -> Store:
+    return tiny_store({"training": 18, "reactive": 4})
+
+
+def test_plan_deals_every_attempt_once_stratified_and_seeded(cf_store: Store) -> None:
+    params = tiny_params()
+    a = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
+    assert a.attempt_ids.tolist() == cf_store.ids("training").tolist()
+    success = cf_store.attempts.loc[a.attempt_ids, "success"].to_numpy()
+    for f in range(3):
+        held = a.held_ids(f)
+        assert held.size == 6 and np.intersect1d(held, a.train_ids(f)).size == 0
+        assert success[a.fold == f].sum() == 3  # stratified: 3 successes per fold
+    again = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
+    np.testing.assert_array_equal(a.fold, again.fold)
+    other = crossfit.plan(params, cf_store, 3, seed=1, limit=None)
+    assert not np.array_equal(a.fold, other.fold)
+    small = crossfit.plan(params, cf_store, 2, seed=0, limit=8)
+    assert small.attempt_ids.size == 8
+    assert cf_store.attempts.loc[small.attempt_ids, "success"].sum() == 4
+
+
+def test_restricted_store_hides_the_held_out_attempts(cf_store: Store) -> None:
+    keep = cf_store.ids("training")[:5]
+    view = crossfit.restricted(cf_store, keep, "training")
+    assert view.ids("training").tolist() == keep.tolist()
+    assert view.ids(crossfit.HELD_OUT).size == 13
+    assert view.ids("reactive").tolist() == cf_store.ids("reactive").tolist()
+    assert np.shares_memory(view.ft, cf_store.ft)  # a view: the samples are not copied
+    assert (cf_store.attempts["experiment"] != crossfit.HELD_OUT).all()  # original untouched
+
+
+def test_a_fold_model_never_sees_its_own_attempts(cf_store: Store, tmp_path: Path) -> None:
+    """Fold 0's model is identical whatever fold 0's attempts contain (samples replaced
+    by noise, outcomes flipped); another fold's model, which trains on them, is not."""
+    params = tiny_params("khanna_fcn", *ONE_EPOCH)
+    fold_plan = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
+    ft = cf_store.ft.copy()
+    attempts = cf_store.attempts.copy()
+    for aid in fold_plan.held_ids(0):
+        rows = cf_store.rows(int(aid))
+        ft[rows] = np.random.default_rng(int(aid)).normal(size=ft[rows].shape)
+        attempts.loc[aid, "success"] = not attempts.loc[aid, "success"]
+    spoiled = Store(attempts, ft, cf_store.t, cf_store.detector, cf_store.offsets)
+    a = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path / "a", refit=False)
+    b = crossfit.cross_fit(params, spoiled, fold_plan, tmp_path / "b", refit=False)
+    wa, wb = (r.fold_models[0].model.state_dict() for r in (a, b))
+    assert all(torch.equal(wa[k], wb[k]) for k in wa)
+    w1a, w1b = (r.fold_models[1].model.state_dict() for r in (a, b))
+    assert not all(torch.equal(w1a[k], w1b[k]) for k in w1a)
+    for f, model in enumerate(a.fold_models):  # its validation split is its training folds'
+        assert set(model.val_attempt_ids.tolist()) <= set(fold_plan.train_ids(f).tolist())
+
+
+def test_out_of_fold_traces_come_from_the_fold_that_held_the_attempt(
+    cf_store: Store, tmp_path: Path
+) -> None:
+    params = tiny_params("paper_fcn", *ONE_EPOCH)
+    fold_plan = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
+    result = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path, refit=True)
+    tr = result.oof.traces
+    np.testing.assert_array_equal(tr.attempt_ids, fold_plan.attempt_ids)
+    np.testing.assert_array_equal(result.oof.fold, fold_plan.fold)
+    assert (tr.lengths > 0).all()
+    scorers = [crossfit.scorer_of(m, params) for m in result.fold_models]
+    for j in (0, 7, 17):
+        aid, f = int(tr.attempt_ids[j]), int(result.oof.fold[j])
+        start = int(cf_store.attempts.loc[aid, "contact_index"])
+        expected = scorers[f].stream_probs(cf_store.ft[cf_store.rows(aid)][start:])
+        np.testing.assert_allclose(tr.probs[tr.offsets[j] : tr.offsets[j + 1]], expected)
+    assert result.refit_metrics is not None
+    assert result.refit_metrics["train_attempts"] + result.refit_metrics["val_attempts"] == 18
+    assert len(result.wall_s["folds_fit"]) == 3 and result.wall_s["refit_fit"] > 0
+    # the fold ensemble is the members' mean, exported and loaded back alike
+    ensemble = crossfit.EnsembleScorer(scorers)
+    x = cf_store.ft[cf_store.rows(int(cf_store.ids("reactive")[0]))]
+    mean = np.mean([s.stream_probs(x) for s in scorers], axis=0)
+    np.testing.assert_allclose(ensemble.stream_probs(x), mean)
+    for f, model in enumerate(result.fold_models):
+        (tmp_path / "out" / crossfit.FOLD_DIR.format(f)).mkdir(parents=True)
+        crossfit.export_model(model, params, tmp_path / "out" / crossfit.FOLD_DIR.format(f))
+    loaded = crossfit.load_ensemble(tmp_path / "out", 3)
+    np.testing.assert_allclose(loaded.stream_probs(x), mean, atol=1e-5)
+
+
+def test_ensemble_refuses_members_that_differ(cf_store: Store) -> None:
+    from preempt.detect.scorer import PeriodicScorer, untrained_scorer
+
+    net = tiny_params()["model"]["net"]
+    a = untrained_scorer(net, seed=0)
+    with pytest.raises(ValueError, match="differ"):
+        crossfit.EnsembleScorer([a, PeriodicScorer(untrained_scorer(net, seed=1), 5)])
+    with pytest.raises(ValueError, match="at least one"):
+        crossfit.EnsembleScorer([])
+
+
+def test_minirocket_cross_fits_and_exports(cf_store: Store, tmp_path: Path) -> None:
+    params = tiny_params("minirocket", "model.net.n_kernels=84", "model.train_stride=20")
+    fold_plan = crossfit.plan(params, cf_store, 2, seed=0, limit=None)
+    result = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path, refit=False)
+    assert result.oof.traces.n == 18 and result.refit_model is None
+    crossfit.export_model(result.fold_models[0], params, tmp_path)
+    scorer = load_scorer(tmp_path)
+    assert scorer.decision_period == 25  # conf/model/minirocket.yaml's, kept on export
+    assert crossfit.scorer_of(result.fold_models[0], params).decision_period == 25
+
+
+def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
+    params = config.compose(
+        [
+            "train=ci",
+            "zoo=ci",
+            "train.threads=1",
+            "train.segment=1024",
+            *ONE_EPOCH,
+            "zoo.crossfit.max_attempts=12",
+            "zoo.crossfit.folds=2",
+        ]
+    )
+    (tmp_path / "params.yaml").write_text(config.dump_params(params))
+    return [
+        "crossfit", "paper_fcn",
+        "--store", str(store_dir),
+        "--params", str(tmp_path / "params.yaml"),
+        "--out", str(tmp_path / "models"),
+        "--traces", str(tmp_path / "oof.npz"),
+        "--metrics", str(tmp_path / "metrics.json"),
+        "--work-dir", str(tmp_path / "work"),
+        "--no-progress",
+    ]  # fmt: skip
+
+
+def test_crossfit_stage_writes_models_traces_and_calibration(
+    tmp_path: Path, store_dir: Path
+) -> None:
+    argv = _stage_argv(tmp_path, store_dir)
+    assert cli_main(argv) == 0
+    names = {p.name for p in (tmp_path / "models").iterdir()}
+    assert names == {"fold_0", "fold_1", "refit", MARKER}
+    assert {p.name for p in (tmp_path / "models" / "fold_1").iterdir()} == {
+        "model.pt",
+        "detector.onnx",
+    }
+    back = oof.load(tmp_path / "oof.npz")
+    assert back.traces.n == 12 and back.header == {
+        "format": oof.FORMAT,
+        "model": "paper_fcn",
+        "folds": 2,
+        "seed": 0,
+    }
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert metrics["attempts"] == 12 and metrics["failures"] == 6
+    assert [f["held_out_attempts"] for f in metrics["fold"]] == [6, 6]
+    cal = metrics["calibration"]
+    for method in calibration.METHODS:
+        fitted = calibration.from_dict(cal[method]["calibrator"])
+        assert fitted.method == method
+        for level in ("window", "attempt"):
+            scores = cal[method]["cross_fitted"][level]
+            assert 0 <= scores["brier"] <= 1 and 0 <= scores["ece"] <= 1
+            assert len(scores["reliability"]["edges"]) == cal["bins"] + 1
+    raw = cal["identity"]["cross_fitted"]["window"]["brier"]
+    expected = calibration.scores(back.traces, back.traces.probs[:, 1])["window"]["brier"]
+    assert raw == pytest.approx(expected)
+    # an existing folder preempt did not write is refused before any training
+    (tmp_path / "models2").mkdir()
+    (tmp_path / "models2" / "mine.txt").write_text("x")
+    argv[argv.index("--out") + 1] = str(tmp_path / "models2")
+    assert cli_main(argv) == 2
+    assert (tmp_path / "models2" / "mine.txt").exists()
