@@ -11,7 +11,7 @@ export MUJOCO_GL ?= egl
 # Stages call `preempt`, `dvc` and friends from the project's environment.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro test check lint format bench clean-venv
+.PHONY: install repro repro-paper paper-stages remote test check lint format bench clean-venv
 
 install: $(STAMP)
 
@@ -32,6 +32,31 @@ $(STAMP): pyproject.toml constraints.txt
 
 repro: $(STAMP)
 	$(BIN)/dvc repro
+
+# The paper's path without the ablation, zoo and simulator branches (DVC has no stage
+# groups: `dvc repro -s` runs exactly these stages, in this order, each only if changed).
+# report reads those branches' committed metrics. Figures of the branches are left out.
+# `make repro-paper REPRO_FLAGS=--dry`; in an experiment: dvc exp run -s $$(make -s paper-stages)
+PAPER_STAGES := fetch preprocess experiment_stats train detect makespan report \
+	fig1_sequence fig2a_mdp_reactive fig2b_mdp_preemptive fig2c_timeline fig2d_timing_confusion \
+	fig3a_mjp_reactive fig3b_mjp_preemptive fig4a_setup fig4b_network fig4c_behavior_tree \
+	fig5a_unclassified fig5b_true_negative fig5c_false_positive fig5abc_detector_traces \
+	fig5d_makespan_histogram fig6_sweep fig_training_curves fig_model_vs_experiment \
+	fig_adoption_decision
+REPRO_FLAGS ?=
+
+repro-paper: $(STAMP)
+	$(BIN)/dvc repro $(REPRO_FLAGS) -s $(PAPER_STAGES)
+
+paper-stages:
+	@echo $(PAPER_STAGES)
+
+# Point this clone at the team's DVC remote (docs/remote.md): the URL goes to the git-ignored
+# .dvc/config.local; endpoint and credentials stay in the AWS_* environment variables.
+remote:
+	@test -n "$(PREEMPT_DVC_URL)" || { echo "usage: make remote PREEMPT_DVC_URL=s3://BUCKET/PREFIX (or ssh://HOST/PATH, or /a/directory)"; exit 2; }
+	$(BIN)/dvc remote modify --local storage url "$(PREEMPT_DVC_URL)"
+	$(BIN)/dvc remote list
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
