@@ -23,7 +23,8 @@ def test_top_level_help_lists_commands(capsys: pytest.CaptureFixture[str]) -> No
 
 
 def test_top_level_help_imports_no_command_module() -> None:
-    """`preempt --help` stays fast: no command module, nor pandas/torch/scipy, is imported."""
+    """`preempt --help` stays fast: no command module, nor pandas/torch/scipy, is imported
+    (only the shared help formatter, `preempt.stages._help`, which imports argparse)."""
     import subprocess
     import sys
 
@@ -33,7 +34,8 @@ def test_top_level_help_imports_no_command_module() -> None:
         "heavy = {'pandas', 'torch', 'scipy', 'matplotlib', 'numpy', 'mujoco'}\n"
         "mods = {m for m in sys.modules if m.split('.')[0] in heavy}\n"
         "mods |= {m for m in sys.modules if m.startswith('preempt.') and m not in"
-        " ('preempt.cli', 'preempt.log', 'preempt.errors')}\n"
+        " ('preempt.cli', 'preempt.log', 'preempt.errors', 'preempt.stages',"
+        " 'preempt.stages._help')}\n"
         "print(sorted(mods))\n"
     )
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

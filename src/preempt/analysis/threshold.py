@@ -144,7 +144,9 @@ def _check(source: str, column: str, raw: pd.Series, ok: Any, what: str) -> None
     bad = ~np.asarray(ok, dtype=bool)
     if bad.any():
         row = int(np.argmax(bad))
-        raise ScoresError(f"{source}: line {row + 2}: {column} = {raw.iloc[row]!r}: must be {what}")
+        value = raw.iloc[row]
+        shown = repr(value) if isinstance(value, str) else str(value)
+        raise ScoresError(f"{source}: line {row + 2}: {column} = {shown}: must be {what}")
 
 
 def _per_attempt(

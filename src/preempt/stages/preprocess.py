@@ -4,6 +4,15 @@ store (attempts.parquet, samples.parquet), with contact index and detector summa
 Refuses (exit 1) any file not in the dataset's format, listing `file:line: problem`
 exactly as `preempt validate` does. Reads params `data`.
 
+Your own layout: `--experiment ROLE=FOLDER` (repeatable) names which folder under --raw
+holds which experiment, instead of params `data.experiments` (the public dataset's three
+folders). The roles are what the later stages read: `training` (attempts to train the
+classifier on), `reactive` (episodes without preemption), `preemptive` (episodes with
+it); give the ones you have. `preempt collect`'s output holds training and reactive:
+
+  preempt preprocess --raw sim_data --params params.yaml --out my_store \
+      --experiment training=Twist-Training --experiment reactive=Twist-Reactive-Verification
+
 Example:
   preempt preprocess --raw data/raw --params params.yaml --out data/store
 """
@@ -14,12 +23,14 @@ import argparse
 import logging
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 from preempt import config, io
 from preempt.data.preprocess import Settings, build_store
 from preempt.data.store import Store
 from preempt.data.validate import ValidationError
+from preempt.errors import UserError
 
 log = logging.getLogger(__name__)
 
@@ -35,7 +46,42 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--out", type=Path, required=True, help="the store folder to write")
     parser.add_argument("--params", type=Path, required=True, help="params.yaml")
+    parser.add_argument(
+        "--experiment",
+        action="append",
+        type=_role_folder,
+        default=None,
+        metavar="ROLE=FOLDER",
+        help=f"an experiment of your own layout (repeatable; roles {', '.join(ROLES)}); "
+        "replaces params data.experiments",
+    )
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
+
+
+#: The experiment roles the later stages read (keys of params `data.experiments`).
+ROLES = ("training", "reactive", "preemptive")
+
+
+def _role_folder(text: str) -> tuple[str, str]:
+    """`ROLE=FOLDER` with a known role and a relative folder name, else an argparse error."""
+    role, sep, folder = text.partition("=")
+    if not sep or role not in ROLES or not folder or Path(folder).is_absolute():
+        raise argparse.ArgumentTypeError(
+            f"{text!r}: expected ROLE=FOLDER, ROLE one of {', '.join(ROLES)} and FOLDER a "
+            "folder under --raw (relative)"
+        )
+    return role, folder
+
+
+def experiments(given: list[tuple[str, str]] | None, params: dict[str, str]) -> dict[str, str]:
+    """The experiments to read: `--experiment` pairs (each role once), else the params'."""
+    if not given:
+        return dict(params)
+    roles = [role for role, _ in given]
+    twice = sorted({r for r in roles if roles.count(r) > 1})
+    if twice:
+        raise UserError(f"--experiment: role {twice[0]} given more than once")
+    return dict(sorted(given, key=lambda pair: ROLES.index(pair[0])))
 
 
 def _log_counts(store: Store, out: Path, seconds: float) -> None:
@@ -54,6 +100,7 @@ def _log_counts(store: Store, out: Path, seconds: float) -> None:
 
 def run(args: argparse.Namespace) -> int:
     settings = Settings.from_params(config.load_params(args.params)["data"])
+    settings = replace(settings, experiments=experiments(args.experiment, settings.experiments))
     io.check_distinct([args.out], args.raw)
     t0 = time.perf_counter()
     with io.output_dirs(args.out, force=args.force):
@@ -62,6 +109,8 @@ def run(args: argparse.Namespace) -> int:
         except ValidationError as err:
             for problem in err.problems:
                 sys.stdout.write(f"{problem}\n")
+            if any("experiment folder missing" in p.message for p in err.problems):
+                log.error("your own layout? name its folders: --experiment ROLE=FOLDER")
             files = len({p.file for p in err.problems})
             log.error("refusing to build the store: %d file(s) have problems (listed above)", files)
             return 1
