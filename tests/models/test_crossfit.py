@@ -144,6 +144,7 @@ def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
             "zoo.crossfit.folds=2",
         ]
     )
+    params["zoo"]["crossfit"]["budget"] = {"train": {"trainer": {"max_epochs": 1}}}
     (tmp_path / "params.yaml").write_text(config.dump_params(params))
     return [
         "crossfit", "paper_fcn",
@@ -195,3 +196,18 @@ def test_crossfit_stage_writes_models_traces_and_calibration(
     argv[argv.index("--out") + 1] = str(tmp_path / "models2")
     assert cli_main(argv) == 2
     assert (tmp_path / "models2" / "mine.txt").exists()
+
+
+def test_the_crossfit_budget_is_merged_over_the_zoo_model() -> None:
+    from preempt.stages.crossfit import effective_params
+
+    params = config.compose(["zoo=ci"])
+    eff = effective_params(params, "khanna_fcn")
+    assert eff["model"]["name"] == "khanna_fcn"
+    assert eff["train"]["max_attempts"] == 24  # zoo.crossfit.budget's CI-sized training
+    assert eff["train"]["trainer"]["max_epochs"] == 2
+    params["zoo"]["crossfit"]["budget"] = {}
+    assert effective_params(params, "khanna_fcn")["train"]["trainer"]["max_epochs"] == 1
+    params["zoo"]["crossfit"]["budget"] = {"detect": {"threshold": 0.5}}
+    with pytest.raises(config.ConfigError, match="only model/train"):
+        effective_params(params, "khanna_fcn")

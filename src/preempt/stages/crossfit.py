@@ -1,9 +1,10 @@
 """Stage `crossfit NAME`: K-fold cross-fit one zoo model; out-of-fold traces and calibration.
 
 Composes NAME's parameters as zoo_train does (`preempt.training.zoo_params`: its
-conf/model config and params `zoo.budgets.NAME`), deals the training attempts into
-params `zoo.crossfit.folds` seeded, outcome-stratified folds and trains one model per
-fold without that fold (`preempt.training.crossfit`), plus one refit on all of them
+conf/model config and params `zoo.budgets.NAME`) with params `zoo.crossfit.budget`
+merged over them (now the CI-sized training; `{}` = the zoo's own), deals the training
+attempts into params `zoo.crossfit.folds` seeded, outcome-stratified folds and trains
+one model per fold without that fold (`preempt.training.crossfit`), plus one refit on all of them
 (`zoo.crossfit.refit`). Writes:
 - OUT/fold_K/ and OUT/refit/: the models, exported as the train stage does (model.pt +
   detector.onnx, or MiniRocket's model.npz); `crossfit.load_ensemble(OUT, K)` is the
@@ -41,7 +42,7 @@ from preempt.data.store import Store
 from preempt.stages import add_paths
 from preempt.training import crossfit
 from preempt.training.module import evaluation_metrics
-from preempt.training.zoo_params import model_params
+from preempt.training.zoo_params import merge, model_params
 
 log = logging.getLogger(__name__)
 
@@ -84,6 +85,15 @@ def calibration_report(out_of_fold: oof.OutOfFold, settings: dict[str, Any]) -> 
     return report
 
 
+def effective_params(params: dict[str, Any], name: str) -> dict[str, Any]:
+    """NAME's zoo parameters with params `zoo.crossfit.budget` merged over them."""
+    budget = config.section(params, "zoo", "crossfit", "budget") or {}
+    unknown = set(budget) - {"model", "train"}
+    if unknown:
+        raise config.ConfigError(f"zoo.crossfit.budget: only model/train keys, got {unknown}")
+    return merge(model_params(params, name), budget)
+
+
 def _fold_summary(metrics: dict[str, Any], held: int) -> dict[str, Any]:
     keys = ("train_attempts", "val_attempts", "val_window_auc", "val_attempt_auc", "fit_wall_s")
     return {"held_out_attempts": held, **{k: metrics.get(k) for k in keys}}
@@ -102,7 +112,7 @@ def _export(result: crossfit.CrossFit, params: dict[str, Any], folder: Path) -> 
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     settings = config.section(params, "zoo", "crossfit")
-    eff = model_params(params, args.name)
+    eff = effective_params(params, args.name)
     t0 = time.perf_counter()
     store = Store.load(args.store)
     fold_plan = crossfit.plan(
