@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.ticker import ScalarFormatter
 
 from preempt import config
 from preempt.figures.style import FigureInputError, Style, save_figure
@@ -63,17 +64,26 @@ def outcome_sequence(
     return list(names), rows["duration_s"].to_numpy(float), neg
 
 
+#: the saving panel's y range (s): the first attempts' intervals are far wider, and
+#: drawn whole they would flatten everything after them (the panel says where it clips)
+SAVING_LIMITS_S = (-100.0, 150.0)
+
+
 def make(
     decisions: pd.DataFrame, out_stem: str | Path, style: Style, seed: int = 0
 ) -> dict[str, Path]:
-    """Write the two-panel figure (P(preemption faster); expected saving)."""
+    """Write the two-panel figure (P(preemption faster); expected saving), single column.
+
+    The attempt axis is logarithmic: the decision is made in the first tens of attempts,
+    and a linear axis leaves that to a sliver of a mostly flat panel.
+    """
     outcomes, durations, negative = outcome_sequence(decisions)
     online = online_decisions(outcomes, durations, negative, seed=seed, level=LEVEL)
     n = np.arange(1, len(outcomes) + 1)
-    fig, (top, bottom) = style.figure(nrows=2, figsize=(7.0, 5.0), sharex=True)
+    fig, (top, bottom) = style.print_figure("single", 3.9, nrows=2, sharex=True)
     blue = style.policy("preemptive")
-    top.plot(n, online.p_preemption_faster, color=blue, lw=1.8)
-    top.axhline(LEVEL, color="black", ls=":", lw=1, label=f"adopt above {LEVEL:g}")
+    top.plot(n, online.p_preemption_faster, color=blue, lw=1.3)
+    top.axhline(LEVEL, color="black", ls=":", lw=0.8, label=f"adopt above {LEVEL:g}")
     top.fill_between(
         n,
         0,
@@ -86,8 +96,17 @@ def make(
         label="preemption recommended",
     )
     for i in online.flips:
-        top.axvline(n[i], color=style.palette["neutral"], ls="--", lw=1)
-    top.set_ylim(0, 1.02)
+        top.axvline(n[i], color=style.palette["neutral"], ls="--", lw=0.8)
+        top.annotate(
+            f"adopted after\n{n[i]} attempts",
+            xy=(n[i], 0.62),
+            xycoords=("data", "axes fraction"),
+            xytext=(4, 0),
+            textcoords="offset points",
+            va="center",
+        )
+    finite = online.p_preemption_faster[np.isfinite(online.p_preemption_faster)]
+    top.set_ylim(min(0.5, float(finite.min()) - 0.05) if finite.size else 0.0, 1.02)
     top.set_ylabel("P(preemption faster)")
     top.legend(frameon=False, loc="lower right")
     bottom.fill_between(
@@ -97,18 +116,36 @@ def make(
         color=blue,
         alpha=0.2,
         lw=0,
-        label="95 % credible interval",
+        label=f"95 % credible interval (at the end: {online.interval_low_s[-1]:.0f} to "
+        f"{online.interval_high_s[-1]:.0f} s)",
     )
-    bottom.plot(n, online.expected_saving_s, color=blue, lw=1.8, label="expected saving")
-    bottom.axhline(0, color="black", lw=0.8)
-    bottom.set_ylabel("makespan saved by\npreemption (s per episode)")
-    bottom.set_xlabel("reactive attempts observed (held-out experiment, in time order)")
+    bottom.plot(
+        n,
+        online.expected_saving_s,
+        color=blue,
+        lw=1.3,
+        label=f"expected saving ({online.expected_saving_s[-1]:.0f} s after {n[-1]})",
+    )
+    bottom.axhline(0, color="black", lw=0.6)
+    lo, hi = SAVING_LIMITS_S
+    bottom.set_ylim(lo, hi)
+    wide = np.flatnonzero((online.interval_low_s < lo) | (online.interval_high_s > hi))
+    if wide.size:
+        bottom.text(
+            0.02,
+            0.04,
+            f"interval off the axis until\nattempt {n[wide[-1]]} "
+            f"({np.nanmin(online.interval_low_s):.0f} to "
+            f"{np.nanmax(online.interval_high_s):.0f} s)",
+            transform=bottom.transAxes,
+            va="bottom",
+        )
+    bottom.set_ylabel("saved by preemption\n(s per episode)")
+    bottom.set_xlabel("reactive attempts observed (held-out, in time order)")
+    bottom.set_xscale("log")
+    bottom.xaxis.set_major_formatter(ScalarFormatter())
     bottom.legend(frameon=False, loc="upper right")
-    top.set_title(
-        "Adopting preemption online: our detector's outcomes on the reactive attempts",
-        loc="left",
-        fontsize=style.font_size,
-    )
+    top.set_title("Adopting preemption online (our detector)", loc="left")
     return save_figure(fig, out_stem, style)
 
 

@@ -57,6 +57,22 @@ def _y(values: list[float | None]) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
+#: zoo model names as the figure prints them (the config's names are code)
+MODEL_NAMES = {
+    "paper_fcn": "paper's FCN",
+    "khanna_fcn": "Khanna & Narayan FCN",
+    "gru": "GRU",
+    "transformer": "transformer",
+    "minirocket": "MiniRocket + ridge",
+}
+RULE_NAMES = {"paper": "θ 0.90 from contact", "cv": "CV-chosen θ and start"}
+
+
+def model_name(name: str) -> str:
+    """A zoo model's printed name (the config name where none is set)."""
+    return MODEL_NAMES.get(name, name)
+
+
 def make(
     curves: dict[str, Any],
     authors_s: float | None,
@@ -64,29 +80,38 @@ def make(
     out: Path,
     style: Style,
 ) -> dict[str, Path]:
+    """Both panels at double-column width, one y range for both that no curve leaves."""
     models = curves.get("models") or {}
     fcn = curves.get("from_train_stage")
     if fcn not in models:
         fcn = next(iter(models), None)
     if fcn is None:
         raise FigureInputError("zoo_curves.json has no model; run stage zoo")
-    fig, (ax, bx) = style.figure(ncols=2, figsize=(11, 4.2), sharey=True)
+    # the legends get their own row: under the panels they would overlap each other
+    fig, grid = style.print_figure(
+        "double", 4.6, nrows=2, ncols=2, gridspec_kw={"height_ratios": [2.5, 1.35]}
+    )
+    (ax, bx), (ax_key, bx_key) = grid
+    bx.sharey(ax)
+    bx.tick_params(labelleft=False)
     ours = style.policy("ours")
     m = models[fcn]
     c = m["curves"]
     thr = np.asarray(c["thresholds"], dtype=float)
-    ax.plot(thr, _y(c["verification_offset0_s"]), color=ours, lw=1.8, label=f"{fcn}: verification")
-    ax.plot(thr, _y(c["training_cv_s"]), color=ours, lw=1.4, ls="--", label=f"{fcn}: training, CV")
-    top = [v for v in _y(c["verification_offset0_s"]) if np.isfinite(v)]
+    name = model_name(fcn)
+    ax.plot(thr, _y(c["verification_offset0_s"]), color=ours, lw=1.4, label="verification set")
+    ax.plot(thr, _y(c["training_cv_s"]), color=ours, lw=1.1, ls="--", label="training set, CV")
+    top = list(_y(c["verification_offset0_s"]))
     if "reactive" in bounds:
         v, form = bounds["reactive"]
-        ax.axhline(v, color=style.policy("reactive"), lw=1.2, label=f"reactive bound ({form})")
+        ax.axhline(v, color=style.policy("reactive"), lw=1.0, label=f"reactive ({form})")
         top.append(v)
     if "oracle" in bounds:
         v, form = bounds["oracle"]
-        ax.axhline(v, color=style.policy("oracle"), lw=1.2, label=f"oracle bound ({form})")
+        ax.axhline(v, color=style.policy("oracle"), lw=1.0, label=f"oracle ({form})")
     if not bounds:
         ax.plot([], [], " ", label="bounds: not in detect.json")
+    # hollow markers, largest first, so a point that coincides with another stays visible
     pts = []
     if authors_s is not None:
         pts.append(
@@ -94,54 +119,114 @@ def make(
         )
     p, o = m["paper_rule"], m["cv_rule"]
     if p["verification_s"] is not None:
-        pts.append((p["threshold"], p["verification_s"], "ours at 0.90", ours, "o"))
+        pts.append((p["threshold"], p["verification_s"], "ours at θ 0.90", ours, "o"))
     if o["verification_s"] is not None:
-        label = f"ours optimised (θ {o['threshold']:.3g}, +{o['start_offset_samples']} samples)"
+        label = f"ours, CV θ {o['threshold']:.2f} (+{o['start_offset_samples']} samples)"
         pts.append((o["threshold"], o["verification_s"], label, ours, "D"))
     best = curves.get("best")
     if best is not None and best.get("verification_eq1_s") is not None:
-        label = f"best of zoo: {best['model']}, {best['rule']} rule"
+        rule = RULE_NAMES.get(best["rule"], best["rule"])
+        label = f"best of zoo ({model_name(best['model'])}, {rule})"
         pts.append((best["threshold"], best["verification_eq1_s"], label, OKABE_ITO["black"], "*"))
     for x, yv, label, colour, marker in pts:
-        size = 140 if marker == "*" else 55
-        ax.scatter([x], [yv], color=colour, marker=marker, s=size, zorder=5, label=label)
+        filled = marker in ("s", "*")
+        ax.scatter(
+            [x],
+            [yv],
+            marker=marker,
+            s={"o": 90, "D": 45, "s": 40, "*": 45}[marker],
+            facecolor=colour if filled else "none",
+            edgecolor=colour,
+            linewidths=1.3,
+            zorder=6 if marker == "*" else 5,
+            label=label,
+        )
         top.append(yv)
     ax.set_xlabel("decision threshold θ (probability)")
     ax.set_ylabel("predicted preemptive makespan (s)")
-    ax.set_title(f"{fcn}: Eq. 1 against threshold")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=style.font_size - 2)
-    for k, (name, entry) in enumerate(models.items()):
+    ax.set_title(f"{name}: Eq. 1 against θ", loc="left")
+    _legend_below(ax, ax_key)
+    off_scale: list[tuple[str, np.ndarray, np.ndarray, str]] = []
+    for k, (key, entry) in enumerate(models.items()):
         cc = entry["curves"]
         colour_name, dash = ZOO_LINES[k % len(ZOO_LINES)]
         colour = OKABE_ITO[colour_name]
         x = np.asarray(cc["thresholds"], dtype=float)
         yv = _y(cc["verification_offset0_s"])
-        label = f"{name} (decision every {_period(entry)})"
-        bx.plot(x, yv, color=colour, lw=1.6, ls=dash, label=label)
+        bx.plot(x, yv, color=colour, lw=1.2, ls=dash, label=f"{model_name(key)} ({_period(entry)})")
+        off_scale.append((model_name(key), x, yv, colour))
         sel = entry["cv_rule"]
         if sel["verification_s"] is not None:
-            bx.scatter([sel["threshold"]], [sel["verification_s"]], color=colour, marker="D", s=40)
+            bx.scatter(
+                [sel["threshold"]],
+                [sel["verification_s"]],
+                color=colour,
+                marker="D",
+                s=25,
+                zorder=5,
+            )
     if "reactive" in bounds:
-        bx.axhline(bounds["reactive"][0], color=style.policy("reactive"), lw=1.2)
+        bx.axhline(bounds["reactive"][0], color=style.policy("reactive"), lw=1.0)
     if "oracle" in bounds:
-        bx.axhline(bounds["oracle"][0], color=style.policy("oracle"), lw=1.2)
+        bx.axhline(bounds["oracle"][0], color=style.policy("oracle"), lw=1.0)
     if authors_s is not None:
         bx.axhline(
             authors_s, color=style.policy("preemptive"), lw=1.0, ls=":", label="authors' detector"
         )
+    bx.scatter([], [], color="0.3", marker="D", s=25, label="its CV-chosen θ")
     bx.set_xlabel("decision threshold θ (probability)")
-    bx.set_title("zoo: verification, start at contact; ◆ CV rule (its own start)")
-    bx.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, fontsize=style.font_size - 2)
-    finite = [v for v in top if np.isfinite(v)]
-    ax.set_ylim(0, 1.15 * max(finite) if finite else 200)
-    ax.set_xlim(float(thr.min()) - 0.01, 1.0)
-    bx.set_xlim(float(thr.min()) - 0.01, 1.0)
+    bx.set_title("every model, reactive verification set", loc="left")
+    _legend_below(bx, bx_key)
+    # the range of the left panel's curves and points; a zoo curve above it is named
+    finite = [v for v in top if v is not None and np.isfinite(v)]
+    y_top = 1.15 * max(finite) if finite else 200.0
+    ax.set_ylim(0, y_top)
+    _name_off_scale(bx, off_scale, y_top)
+    ax.set_xlim(float(thr.min()) - 0.01, 1.005)
+    bx.set_xlim(float(thr.min()) - 0.01, 1.005)
     return save_figure(fig, out, style)
+
+
+def _legend_below(ax: Any, key: Any) -> None:
+    """`ax`'s legend, in the empty axes `key` under it."""
+    key.axis("off")
+    key.legend(*ax.get_legend_handles_labels(), loc="upper left", frameon=False)
+
+
+def _name_off_scale(
+    ax: Any, curves: list[tuple[str, np.ndarray, np.ndarray, str]], y_top: float
+) -> None:
+    """Mark where a curve leaves the y range (triangles on the top edge) and say how far."""
+    lines = []
+    for name, x, y, colour in curves:
+        above = np.isfinite(y) & (y > y_top)
+        if not above.any():
+            continue
+        peak = int(np.nanargmax(np.where(above, y, np.nan)))
+        lo, hi = float(x[above].min()), float(x[above].max())
+        ax.scatter(
+            x[above],
+            np.full(int(above.sum()), y_top),
+            marker="^",
+            s=12,
+            color=colour,
+            clip_on=False,
+            zorder=6,
+        )
+        lines.append(
+            (
+                f"▲ {name} above {y_top:.0f} s for θ {lo:.2f}–{hi:.2f} "
+                f"(peak {y[peak]:.0f} s at θ {x[peak]:.2f})",
+                colour,
+            )
+        )
+    for k, (text, colour) in enumerate(lines):
+        ax.text(0.03, 0.04 + 0.07 * k, text, transform=ax.transAxes, color=colour, va="bottom")
 
 
 def _period(entry: dict[str, Any]) -> str:
     k = int(entry.get("decision_period", 1))
-    return "step" if k == 1 else f"{k} steps"
+    return "every step" if k == 1 else f"every {k} steps"
 
 
 def draw(

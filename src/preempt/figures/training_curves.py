@@ -33,10 +33,10 @@ __all__ = ["SERIES", "draw", "make", "per_epoch"]
 
 #: (tsv under plots/metrics, label, panel, colour, line style)
 SERIES = (
-    ("train/window_ce", "training", "loss", OKABE_ITO["black"], "-"),
-    ("val/loss", "validation", "loss", OKABE_ITO["sky_blue"], "-"),
-    ("val/window_auc", "validation, per window", "auc", OKABE_ITO["sky_blue"], "-"),
-    ("val/attempt_auc", "validation, per attempt", "auc", OKABE_ITO["black"], "--"),
+    ("train/window_ce", "training loss", "loss", OKABE_ITO["black"], "-"),
+    ("val/loss", "validation loss", "loss", OKABE_ITO["sky_blue"], "-"),
+    ("val/window_auc", "validation AUC, per window", "auc", OKABE_ITO["sky_blue"], "-"),
+    ("val/attempt_auc", "validation AUC, per attempt", "auc", OKABE_ITO["black"], "--"),
 )
 
 
@@ -70,37 +70,48 @@ def per_epoch(plots: Path, epochs: int) -> pd.DataFrame:
     return out
 
 
+#: what the checkpoint monitor selects, in words (others are shown as "best <monitor>")
+MONITOR_WORDS = {"val/loss": "lowest validation loss", "val/window_auc": "highest validation AUC"}
+
+
 def make(
     curves: pd.DataFrame, best_epoch: int, monitor: str, out: Path, style: Style
 ) -> dict[str, Path]:
-    """Write the two-panel figure; `best_epoch` (1-based) is marked in both."""
-    fig, (loss_ax, auc_ax) = style.figure(nrows=1, ncols=2, figsize=(10.0, 3.8))
+    """Write the two-panel figure (double column); `best_epoch` (1-based) is marked in both.
+
+    One legend under both panels: inside a panel it would cross the curves or the
+    exported-epoch line wherever it is put.
+    """
+    fig, (loss_ax, auc_ax) = style.print_figure("double", 2.7, nrows=1, ncols=2)
     panels = {"loss": loss_ax, "auc": auc_ax}
     for key, label, panel, colour, ls in SERIES:
-        panels[panel].plot(curves["epoch"], curves[key], color=colour, ls=ls, lw=1.4, label=label)
+        panels[panel].plot(curves["epoch"], curves[key], color=colour, ls=ls, lw=1.0, label=label)
+    chosen = MONITOR_WORDS.get(monitor, f"best {monitor}")
     for ax in panels.values():
         ax.axvline(
             best_epoch,
             color=style.palette["neutral"],
             ls="--",
-            lw=1.2,
-            label=f"exported: epoch {best_epoch} (best {monitor})",
+            lw=1.0,
+            label=f"exported: epoch {best_epoch} ({chosen})",
         )
         ax.set_xlabel("epoch")
         ax.set_xlim(0, int(curves["epoch"].max()) + 1)
     best = curves[curves["epoch"] == best_epoch]
     if not best.empty:
-        loss_ax.plot(best_epoch, best["val/loss"], "*", ms=11, color="black", ls="")
-        auc_ax.plot(best_epoch, best["val/window_auc"], "*", ms=11, color="black", ls="")
+        loss_ax.plot(best_epoch, best["val/loss"], "*", ms=8, color="black", ls="")
+        auc_ax.plot(best_epoch, best["val/window_auc"], "*", ms=8, color="black", ls="")
     loss_ax.set_ylabel("cross-entropy per window (nats)")
     loss_ax.set_ylim(bottom=0)
     auc_ax.set_ylabel("validation ROC AUC")
     auc_ax.set_ylim(min(0.5, float(np.nanmin(curves[["val/window_auc", "val/attempt_auc"]]))), 1.0)
     loss_ax.set_title("loss", loc="left")
     auc_ax.set_title("failure prediction (AUC)", loc="left")
+    handles: dict[str, Any] = {}
     for ax in panels.values():
-        ax.legend(frameon=False, loc="best", fontsize=style.font_size - 2)
-    fig.tight_layout()
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=3, frameon=False)
     return save_figure(fig, out, style)
 
 
