@@ -94,14 +94,13 @@ def ray_head() -> Iterator[dict[str, Any]]:
 
 
 def multirun(
-    sweep_dir: Path, *overrides: str, p_success: float = 0.6
+    cwd: Path, sweep_dir: str, *overrides: str, p_success: float = 0.6
 ) -> subprocess.CompletedProcess[str]:
-    """The app's 3-job sweep into `sweep_dir`, as a command line (how a user runs one)."""
+    """The app's 3-job sweep, as a command line (how a user runs one) in `cwd`, into the
+    relative `sweep_dir` (Ray's workers run elsewhere: the launcher must resolve it)."""
     cmd = [sys.executable, str(APP), "-m", *SWEEP, f"+p_success={p_success}"]
     cmd += [f"hydra.sweep.dir={sweep_dir}", *overrides]
-    return subprocess.run(
-        cmd, env=ENV, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=120
-    )
+    return subprocess.run(cmd, env=ENV, cwd=cwd, capture_output=True, text=True, timeout=120)
 
 
 def job_files(sweep_dir: Path) -> list[dict[str, Any]]:
@@ -130,10 +129,11 @@ def test_launcher_configs_select_our_plugin(name: str) -> None:
 
 
 def test_ray_multirun_equals_the_basic_launcher(ray_head: dict[str, Any], tmp_path: Path) -> None:
-    basic = multirun(tmp_path / "basic")
+    basic = multirun(tmp_path, "basic")
     assert basic.returncode == 0, basic.stderr[-3000:]
     on_ray = multirun(
-        tmp_path / "ray",
+        tmp_path,
+        "ray",
         "hydra/launcher=ray",
         f"hydra.launcher.ray.init.address={ray_head['address']}",
     )
@@ -151,9 +151,21 @@ def test_ray_multirun_equals_the_basic_launcher(ray_head: dict[str, Any], tmp_pa
         assert job["result"]["monte_carlo_s"] == pytest.approx(job["result"]["eq9_s"], rel=0.03)
 
 
+def test_scanning_the_plugin_does_not_import_ray() -> None:
+    """Every Hydra app (and DVC's composition) scans hydra_plugins: it must stay cheap."""
+    code = (
+        "import sys; from hydra.core.plugins import Plugins; from hydra.plugins.launcher "
+        "import Launcher; names = [p.__name__ for p in Plugins.instance().discover(Launcher)]; "
+        "print('RayLauncher' in names, 'ray' in sys.modules)"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.split() == ["True", "False"]
+
+
 def test_a_failing_job_fails_the_multirun(ray_head: dict[str, Any], tmp_path: Path) -> None:
     failed = multirun(
-        tmp_path / "ray",
+        tmp_path,
+        "ray",
         "hydra/launcher=ray",
         f"hydra.launcher.ray.init.address={ray_head['address']}",
         p_success=0,  # numpy refuses a geometric of p = 0, in every job
