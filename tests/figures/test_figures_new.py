@@ -132,26 +132,29 @@ def _decisions(store: Store, scorer: Any, rule: Any) -> pd.DataFrame:
     return table.assign(source="ours", set="reactive")
 
 
-def test_pick_takes_the_median_duration_attempt_of_the_cell() -> None:
+def test_pick_takes_the_median_decision_time_or_duration_of_the_cell() -> None:
     table = pd.DataFrame(
         {
             "attempt_id": [10, 11, 12, 13, 14, 15, 16],
             "success": [False, False, False, False, True, False, True],
             "code": [-1, -1, -1, -1, 0, 0, 1],
             "duration_s": [50.0, 10.0, 30.0, 30.0, 20.0, 40.0, 5.0],
+            "decision_time_s": [14.0, 9.0, 30.0, 20.0, np.nan, np.nan, 3.0],
             "decision_index": [1, 1, 1, 1, -1, -1, 1],
             "source": "ours",
             "set": "reactive",
         }
     )
-    # TN by duration: 11 (10 s), 12 (30), 13 (30), 10 (50): lower median = 12 (ties: id)
-    assert our_traces.pick(table, "fig5b_true_negative")["attempt_id"] == 12
-    # unclassified pools NCS and NCF: 14 (20 s), 15 (40 s) -> 14
+    # TN by decision time: 11 (9 s), 10 (14), 13 (20), 12 (30): lower median = 10
+    row = our_traces.pick(table, "fig5b_true_negative")
+    assert row["attempt_id"] == 10 and row["rule"] == "median decision time of the 4 TN"
+    # unclassified (no decision) by duration, NCS and NCF pooled: 14 (20 s), 15 (40 s) -> 14
     row = our_traces.pick(table, "fig5a_unclassified")
     assert row["attempt_id"] == 14 and row["cell"] == "ncs"
-    # no FP: the median failure instead (11, 12, 13, 15, 10 by duration: 13), titled so
+    # no FP: the median-duration failure instead (11, 12, 13, 15, 10: 13), titled so
     row = our_traces.pick(table, "fig5c_false_positive")
     assert row["attempt_id"] == 13 and row["cell"] == "tn"
+    assert row["rule"] == "median duration of the 5 TN/FP/NCF"
     with pytest.raises(FigureInputError, match="no reactive attempt"):
         our_traces.pick(table[table["success"]], "fig5b_true_negative")
     with pytest.raises(FigureInputError, match="source='ours'"):

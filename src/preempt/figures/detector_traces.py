@@ -4,11 +4,12 @@ From the authors' own classifier: the preemptive experiment's files record the r
 live detector output (P(success), P(failure)) beside the F/T samples; the store keeps it
 as `detector` (NaN before the first output). One column per outcome, as in the paper:
 "unclassified" (no output above the threshold before the attempt ended: NCS or NCF),
-true negative (a failure classified Neg) and false positive (a failure classified Pos).
-Per outcome the attempt with the most detector outputs is shown (ties: the earliest),
-so the choice is deterministic and shows the detector working longest. Forces and
-torques are normalised per channel by their largest |value| in the attempt, as the
-paper's caption says it did.
+true negative (a failure classified Neg: preempted) and false positive (a failure
+classified Pos). Which attempt (`RULES`): the one of median decision time among the
+attempts of its outcome (B, C), and of median duration among the unclassified ones
+(A, which has no decision), ties by attempt id (`preempt.figures.exemplars`): typical,
+not the longest. Forces and torques are normalised per channel by their largest
+|value| in the attempt (the paper does not say how it normalised).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pandas as pd
 
 from preempt import config
 from preempt.data.store import Store
+from preempt.figures.exemplars import median_row
 from preempt.figures.style import FigureInputError, Style, save_figure
 
 #: (column title, the attempts it may show)
@@ -30,6 +32,12 @@ PANELS = (
     ("B: true negative", ("TN",)),
     ("C: false positive", ("FP",)),
 )
+#: per panel: the attempts' column it is the median of, and the words for it
+RULES = {
+    "A: unclassified": ("duration_s", "median duration"),
+    "B: true negative": ("detector_decision_time_s", "median decision time"),
+    "C: false positive": ("detector_decision_time_s", "median decision time"),
+}
 #: F/T channel colours x, y, z (also Fig. 4A's sensor axes): sky blue, grey, black, so
 #: that no policy colour (reactive, preemptive, oracle, ours) marks a sensor axis
 CHANNEL_COLOURS = ("#56B4E9", "#999999", "#000000")
@@ -54,7 +62,7 @@ def outcomes(attempts: pd.DataFrame) -> pd.Series:
 
 
 def pick(attempts: pd.DataFrame, experiment: str = "preemptive") -> dict[str, int | None]:
-    """Per panel, the attempt id with the most detector outputs (ties: the earliest).
+    """Per panel, the attempt id of its outcome's median (`RULES`; ties: the smallest id).
 
     None where no attempt has that outcome (a detector that never says Neg has no TN, as
     in a short simulated run): the column then says so instead of the figure failing.
@@ -65,26 +73,35 @@ def pick(attempts: pd.DataFrame, experiment: str = "preemptive") -> dict[str, in
     names = outcomes(exp)
     chosen: dict[str, int | None] = {}
     for title, allowed in PANELS:
-        pool = exp[names.isin(allowed)]
-        chosen[title] = None if pool.empty else int(pool["detector_n_outputs"].idxmax())
+        pool = exp[names.isin(allowed)].rename_axis("attempt_id").reset_index()
+        row = None if pool.empty else median_row(pool, RULES[title][0], "attempt_id")
+        chosen[title] = None if row is None else int(row["attempt_id"])
     return chosen
+
+
+def _panel_title(title: str, aid: int, attempts: pd.DataFrame, name: str, n: int) -> str:
+    """The column's title: what it shows, the attempt, and the rule that chose it."""
+    truth = "success" if attempts.loc[aid, "success"] else "failure"
+    group = "/".join(dict(PANELS)[title])
+    return f"{title}\nattempt {aid}: {truth}, {name}\n({RULES[title][1]} of the {n} {group})"
 
 
 def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> dict[str, Path]:
     """Write the 3 x 3 figure (forces, torques, detector output; one column per outcome)."""
     chosen = pick(store.attempts)
-    fig, axes = style.figure(nrows=3, ncols=3, figsize=(11.0, 6.6), sharex="col")
+    fig, axes = style.print_figure("double", 5.6, nrows=3, ncols=3, sharex="col", sharey="row")
     shown = [aid for aid in chosen.values() if aid is not None]
     if not shown:
         raise FigureInputError("no preemptive attempt is unclassified, TN or FP: nothing to show")
+    exp = store.attempts[store.attempts["experiment"] == "preemptive"]
+    pool_names = outcomes(exp)
     names = outcomes(store.attempts.loc[shown])
-    n_exp = int((store.attempts["experiment"] == "preemptive").sum())
     for col, (title, aid) in enumerate(chosen.items()):
+        allowed = dict(PANELS)[title]
         if aid is None:
-            allowed = "/".join(dict(PANELS)[title])
             axes[0, col].set_title(title, loc="left", fontsize=style.font_size)
             axes[1, col].text(
-                0.5, 0.5, f"no {allowed} attempt\namong the {n_exp} preemptive attempts",
+                0.5, 0.5, f"no {'/'.join(allowed)} attempt\namong the {len(exp)} preemptive",
                 ha="center", va="center", transform=axes[1, col].transAxes,
             )  # fmt: skip
             for row in range(3):
@@ -95,52 +112,51 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
         scale[scale == 0] = 1.0
         for k, axis in enumerate("xyz"):
             c = CHANNEL_COLOURS[k]
-            axes[0, col].plot(a.t, a.ft[:, k] / scale[k], lw=0.7, color=c, label=f"F{axis}")
-            axes[1, col].plot(a.t, a.ft[:, 3 + k] / scale[3 + k], lw=0.7, color=c, label=f"T{axis}")
+            for row in (0, 1):
+                ch = 3 * row + k
+                axes[row, col].plot(
+                    a.t, a.ft[:, ch] / scale[ch], lw=0.5, color=c, label=f"{axis} axis"
+                )
         det = axes[2, col]
         for column, outcome in ((1, "failure"), (0, "success")):  # legend order kept
             det.plot(
-                a.t,
-                a.detector[:, column],
-                color=style.outcomes[outcome],
-                lw=1.5,
-                marker=".",
-                ms=3,
-                label=f"P({outcome})",
-            )
-        det.axhline(threshold, color="black", ls=":", lw=1, label=f"threshold {threshold:g}")
+                a.t, a.detector[:, column], color=style.outcomes[outcome], lw=1.2,
+                marker=".", ms=3, label=f"P({outcome})",
+            )  # fmt: skip
+        det.axhline(threshold, color="black", ls=":", lw=0.8, label=f"threshold {threshold:g}")
         first = a.info["detector_first_time_s"]
         if np.isfinite(first):
             for row in range(3):
-                axes[row, col].axvline(first, color=style.palette["neutral"], ls="--", lw=1)
+                axes[row, col].axvline(
+                    first, color=style.palette["neutral"], ls="--", lw=0.8,
+                    label="first detector output" if row == 2 else None,
+                )  # fmt: skip
+        decided = a.info["detector_decision_time_s"]
+        if np.isfinite(decided):
+            at = a.detector[int(a.info["detector_decision_index"])]
+            det.plot(decided, float(np.nanmax(at)), "*", color="black", ms=7, label="decision")
         det.set_ylim(-0.05, 1.05)
         det.set_xlabel("time in attempt (s)")
-        truth = "success" if a.info["success"] else "failure"
+        n = int(pool_names.isin(allowed).sum())
         axes[0, col].set_title(
-            f"{title}\nattempt {aid}: {truth}, {names[aid]}", loc="left", fontsize=style.font_size
-        )
+            _panel_title(title, aid, store.attempts, names[aid], n), loc="left",
+            fontsize=style.font_size,
+        )  # fmt: skip
         for row in (0, 1):
             axes[row, col].set_ylim(-1.1, 1.1)
-    axes[0, 0].set_ylabel("force (normalised)")
-    axes[1, 0].set_ylabel("torque (normalised)")
-    axes[2, 0].set_ylabel("recorded detector output")
-    first_drawn = next(col for col, aid in enumerate(chosen.values()) if aid is not None)
-    for row in range(3):  # beside the last column: the traces fill the axes
-        axes[row, -1].legend(
-            *axes[row, first_drawn].get_legend_handles_labels(),
-            frameon=False,
-            loc="upper left",
-            bbox_to_anchor=(1.01, 1.0),
-            fontsize=style.font_size - 2,
-        )
+    axes[0, 0].set_ylabel("force\n(normalised)")
+    axes[1, 0].set_ylabel("torque\n(normalised)")
+    axes[2, 0].set_ylabel("recorded\ndetector output")
+    handles: dict[str, Any] = {}
+    for row in range(3):
+        for col in range(3):
+            for h, label in zip(*axes[row, col].get_legend_handles_labels(), strict=True):
+                handles.setdefault(label, h)
+    fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=5, frameon=False)
     fig.suptitle(
-        "Preemptive experiment: F/T and the authors' recorded detector "
-        "(dashed: first detector output)",
-        x=0.01,
-        ha="left",
-        fontsize=style.font_size + 1,
-    )
-    fig.tight_layout()
+        "Preemptive experiment: F/T and the authors' recorded detector",
+        x=0.01, ha="left", fontsize=style.large_font,
+    )  # fmt: skip
     return save_figure(fig, out_stem, style)
 
 

@@ -8,12 +8,13 @@ first full window. Here the classifier is the one the train stage exported
 (`preempt.detect.offline`) on the held-out reactive experiment: one probability per
 20 ms step from the first full window after contact to the attempt's end.
 
-Which attempt: of the reactive attempts in the figure's cell (the detect stage's
-`metrics/detect_decisions.csv`, rows `source == "ours"`, `set == "reactive"`), the one
-of median duration (sorted by duration, then attempt id; the lower median for an even
-count), so the choice is deterministic and typical rather than extreme. A model with no
-attempt in the cell (a CI-sized one may have no FP) gets the median attempt of the
-cell's true label instead, and the title says so. The trace is
+Which attempt (`KEYS`): of the reactive attempts in the figure's cell (the detect
+stage's `metrics/detect_decisions.csv`, rows `source == "ours"`, `set == "reactive"`),
+the one of median decision time (B: TN, C: FP), or of median duration where the cell has
+no decision (A: NCS or NCF); ties by attempt id, the lower median for an even count
+(`preempt.figures.exemplars`), so the choice is deterministic and typical rather than
+extreme. A model with no attempt in the cell (a CI-sized one may have no FP) gets the
+median-duration attempt of the cell's true label instead, and the title says so. The trace is
 recomputed from the store and the model and must reach the decision the table records
 (else the table is stale: rerun `dvc repro detect`).
 
@@ -45,9 +46,10 @@ from preempt.detect.offline import start_indices
 from preempt.detect.rule import CODE_NAMES, DecisionRule, first_crossings
 from preempt.detect.scorer import ModelFileError, load_scorer
 from preempt.figures.detector_traces import CHANNEL_COLOURS
+from preempt.figures.exemplars import median_row
 from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
-__all__ = ["CELLS", "FALLBACK", "Trace", "draw", "make", "pick", "trace"]
+__all__ = ["CELLS", "FALLBACK", "KEYS", "Trace", "detector", "draw", "make", "pick", "trace"]
 
 log = logging.getLogger(__name__)
 
@@ -63,8 +65,18 @@ FALLBACK: dict[str, tuple[str, ...]] = {
     "fig5b_true_negative": ("tn", "fp", "ncf"),
     "fig5c_false_positive": ("tn", "fp", "ncf"),
 }
+#: figure name -> the decisions column its exemplar is the median of, and its words
+KEYS: dict[str, tuple[str, str]] = {
+    "fig5a_unclassified": ("duration_s", "median duration"),
+    "fig5b_true_negative": ("decision_time_s", "median decision time"),
+    "fig5c_false_positive": ("decision_time_s", "median decision time"),
+}
+FALLBACK_KEY = ("duration_s", "median duration")
 CELL_NAMES = {"tp": "TP", "fn": "FN", "tn": "TN", "fp": "FP", "ncs": "NCS", "ncf": "NCF"}
-REQUIRED = ("attempt_id", "success", "code", "duration_s", "decision_index", "source", "set")
+REQUIRED = (
+    "attempt_id", "success", "code", "duration_s", "decision_time_s", "decision_index",
+    "source", "set",
+)  # fmt: skip
 
 
 def _bool(values: pd.Series) -> np.ndarray:
@@ -72,7 +84,7 @@ def _bool(values: pd.Series) -> np.ndarray:
 
 
 def pick(decisions: pd.DataFrame, name: str, experiment: str = "reactive") -> pd.Series:
-    """The decisions row of the median-duration attempt of figure `name`'s cell."""
+    """The decisions row of figure `name`'s exemplar (`KEYS`), with its `cell` and `rule`."""
     missing = [c for c in REQUIRED if c not in decisions.columns]
     if missing:
         raise FigureInputError(f"decisions table lacks columns {missing}; rerun `dvc repro detect`")
@@ -85,10 +97,14 @@ def pick(decisions: pd.DataFrame, name: str, experiment: str = "reactive") -> pd
     cell = cells(_bool(rows["success"]), rows["code"].to_numpy(int))
     title, allowed = CELLS[name]
     chosen = np.isin(cell, allowed)
+    key, words = KEYS[name]
+    group = allowed
     if not chosen.any():
         # e.g. a CI-sized model without a single FP: show the cell's true-label group
         # instead (the title names the substitution) rather than no figure at all
         chosen = np.isin(cell, FALLBACK[name])
+        key, words = FALLBACK_KEY
+        group = FALLBACK[name]
         log.warning(
             "%s: our detector has no %s attempt in %s; showing the median of %s instead",
             name,
@@ -100,8 +116,9 @@ def pick(decisions: pd.DataFrame, name: str, experiment: str = "reactive") -> pd
         raise FigureInputError(f"our detector has no {experiment} attempt in {allowed} ({title})")
     pool = rows[chosen].copy()
     pool["cell"] = cell[chosen]
-    pool = pool.sort_values(["duration_s", "attempt_id"], kind="stable")
-    return pool.iloc[(len(pool) - 1) // 2]
+    row = median_row(pool, key, "attempt_id").copy()
+    row["rule"] = f"{words} of the {len(pool)} {'/'.join(CELL_NAMES[c] for c in group)}"
+    return row
 
 
 @dataclass(frozen=True)
@@ -119,6 +136,7 @@ class Trace:
     first_window_end_s: float  # when prediction starts (NaN: no window)
     decision_time_s: float  # first crossing (NaN: unclassified)
     decision: str  # "Pos", "Neg" or ""
+    rule: str = ""  # how the attempt was chosen (`pick`), for the title
 
 
 def trace(
@@ -162,61 +180,49 @@ def trace(
         first_window_end_s=float(time_s[ends[0]]) if probs.shape[0] else float("nan"),
         decision_time_s=float(time_s[index]) if index >= 0 else float("nan"),
         decision=CODE_NAMES[int(code[0])],
+        rule=str(row.get("rule", "")),
     )
 
 
 def make(name: str, tr: Trace, threshold: float, out: Path, style: Style) -> dict[str, Path]:
-    """Write one column of Fig. 5: forces, torques and our detector's output."""
+    """Write one column of Fig. 5 (single-column width): forces, torques, our detector."""
     title = CELLS[name][0]
-    fig, axes = style.figure(nrows=3, ncols=1, figsize=(7.4, 6.6), sharex=True)
+    fig, axes = style.print_figure("single", 4.6, nrows=3, ncols=1, sharex=True)
     scale = np.abs(tr.ft).max(axis=0)
     scale[scale == 0] = 1.0
     for k, axis in enumerate("xyz"):
-        c = CHANNEL_COLOURS[k]
-        axes[0].plot(tr.time_s, tr.ft[:, k] / scale[k], lw=0.7, color=c, label=f"F{axis}")
-        axes[1].plot(tr.time_s, tr.ft[:, 3 + k] / scale[3 + k], lw=0.7, color=c, label=f"T{axis}")
+        for row in (0, 1):
+            ch = 3 * row + k
+            axes[row].plot(
+                tr.time_s, tr.ft[:, ch] / scale[ch], lw=0.5, color=CHANNEL_COLOURS[k],
+                label=f"{axis} axis" if row == 0 else None,
+            )  # fmt: skip
     det = axes[2]
     for column, outcome in ((1, "failure"), (0, "success")):
         det.plot(
-            tr.prob_time_s,
-            tr.probs[:, column],
-            color=style.outcomes[outcome],
-            lw=1.3,
+            tr.prob_time_s, tr.probs[:, column], color=style.outcomes[outcome], lw=1.0,
             label=f"P({outcome})",
-        )
-    det.axhline(threshold, color="black", ls=":", lw=1, label=f"threshold {threshold:g}")
+        )  # fmt: skip
+    det.axhline(threshold, color="black", ls=":", lw=0.8, label=f"threshold {threshold:g}")
     if np.isfinite(tr.first_window_end_s):
         for ax in axes:
             is_det = ax is det
             ax.axvspan(tr.time_s[0], tr.first_window_end_s, color="0.92", lw=0, zorder=0)
             ax.axvline(
-                tr.first_window_start_s,
-                color=style.palette["neutral"],
-                ls=":",
-                lw=1,
-                label=f"contact, first window ({tr.first_window_start_s:.1f} s)"
-                if is_det
-                else None,
-            )
+                tr.first_window_start_s, color=style.palette["neutral"], ls=":", lw=0.8,
+                label=f"contact ({tr.first_window_start_s:.1f} s)" if is_det else None,
+            )  # fmt: skip
             ax.axvline(
-                tr.first_window_end_s,
-                color=style.palette["neutral"],
-                ls="--",
-                lw=1.2,
-                label=f"prediction starts ({tr.first_window_end_s:.1f} s)" if is_det else None,
-            )
+                tr.first_window_end_s, color=style.palette["neutral"], ls="--", lw=0.8,
+                label=f"first full window ({tr.first_window_end_s:.1f} s)" if is_det else None,
+            )  # fmt: skip
     if np.isfinite(tr.decision_time_s):
         p = tr.probs[np.searchsorted(tr.prob_time_s, tr.decision_time_s)]
         value = p[1] if tr.decision == "Neg" else p[0]
         det.plot(
-            tr.decision_time_s,
-            value,
-            marker="*",
-            ms=12,
-            color="black",
-            ls="",
-            label=f"decision {tr.decision} at {tr.decision_time_s:.1f} s",
-        )
+            tr.decision_time_s, value, marker="*", ms=8, color="black", ls="",
+            label=f"{tr.decision} at {tr.decision_time_s:.1f} s",
+        )  # fmt: skip
     det.set_ylim(-0.05, 1.05)
     det.set_xlabel("time in attempt (s)")
     axes[0].set_ylabel("force\n(normalised)")
@@ -224,24 +230,31 @@ def make(name: str, tr: Trace, threshold: float, out: Path, style: Style) -> dic
     det.set_ylabel("our detector\noutput")
     for ax in axes[:2]:
         ax.set_ylim(-1.1, 1.1)
-    for ax in axes:  # beside the axes: the traces fill them
-        ax.legend(
-            frameon=False,
-            loc="upper left",
-            bbox_to_anchor=(1.01, 1.0),
-            fontsize=style.font_size - 2,
-        )
+    handles = [h for ax in axes for h in ax.get_legend_handles_labels()[0]]
+    fig.legend(handles=handles, loc="outside lower center", ncol=2, frameon=False)
     truth = "success" if tr.success else "failure"
     if tr.cell not in CELLS[name][1]:
-        title += f": none at this model, a median {truth} instead"
+        title += f": none at this model, a {truth} instead"
+    rule = f"\n({tr.rule})" if tr.rule else ""
     axes[0].set_title(
-        f"{title} (reactive attempt {tr.attempt_id}: {truth}, {CELL_NAMES[tr.cell]})",
-        loc="left",
-        fontsize=style.font_size,
-    )
+        f"{title}\nreactive attempt {tr.attempt_id}: {truth}, {CELL_NAMES[tr.cell]}{rule}",
+        loc="left", fontsize=style.font_size,
+    )  # fmt: skip
     fig.align_ylabels(axes)
-    fig.tight_layout()
     return save_figure(fig, out, style)
+
+
+def detector(
+    name: str, inputs: Mapping[str, Path], params: Mapping[str, Any]
+) -> tuple[Any, DecisionRule]:
+    """Our scorer (`--input model`) and the detect stage's rule (params `detect`)."""
+    window = int(config.section(params, "data", "window"))
+    rule = DecisionRule.from_params(dict(config.section(params, "detect")), window=window)
+    try:
+        scorer = load_scorer(inputs["model"])
+    except ModelFileError as err:  # a bad model file is the user's to fix: one line
+        raise FigureInputError(f"{name}: {err}") from err
+    return scorer, rule
 
 
 def draw(
@@ -249,13 +262,8 @@ def draw(
 ) -> dict[str, Path]:
     """`preempt figure fig5{a,b,c}_...`: inputs `store`, `model`, `decisions`."""
     require_inputs(name, inputs, "store", "model", "decisions")
-    window = int(config.section(params, "data", "window"))
-    rule = DecisionRule.from_params(dict(config.section(params, "detect")), window=window)
     row = pick(pd.read_csv(inputs["decisions"]), name)
-    try:
-        scorer = load_scorer(inputs["model"])
-    except ModelFileError as err:  # a bad model file is the user's to fix: one line
-        raise FigureInputError(f"{name}: {err}") from err
+    scorer, rule = detector(name, inputs, params)
     tr = trace(
         Store.load(inputs["store"]),
         row,

@@ -5,7 +5,8 @@ Wilson 95 % interval, the Rayleigh prediction of the fitted capture offset r50),
 `table` = metrics/sim/calibration.csv (one row per scripted attempt: offset, success).
 Left: success rate with its Wilson interval per noise SD, the Rayleigh curve of r50,
 the paper's noise SD (0.875 mm) and the paper's training success rate (1 - 43.6 %)
-marked. Right: each attempt's success against its radial offset, with r50.
+marked, each level's number of attempts n under its tick. Right: each attempt's
+success against its radial offset, with r50.
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ def make(
     rate = np.array([lv["success_rate"] for lv in levels], dtype=float)
     low = np.array([lv["ci95_low"] for lv in levels], dtype=float)
     high = np.array([lv["ci95_high"] for lv in levels], dtype=float)
+    n = np.array([lv["attempts"] for lv in levels], dtype=int)
     r50 = summary.get("r50_mm")
-    fig, (ax, bx) = style.figure(ncols=2, figsize=(9.0, 3.4))
+    fig, (ax, bx) = style.print_figure("double", 3.0, ncols=2)
     colour = style.policy("reactive")
     ax.errorbar(
         sd,
@@ -50,6 +52,7 @@ def make(
         capsize=3,
         label="simulated (Wilson 95 % CI)",
     )
+    ax.set_xticks(sd, [f"{x:g}\nn = {k}" for x, k in zip(sd, n, strict=True)])
     if r50 is not None:
         grid = np.linspace(max(sd.min(), 1e-3), sd.max() * 1.05, 200)
         ax.plot(
@@ -73,19 +76,19 @@ def make(
         (paper_sd_mm, 0.88),
         xytext=(4, 0),
         textcoords="offset points",
-        fontsize=style.font_size - 1,
+        fontsize=style.small_font,
     )
     ax.set_xlabel("lateral pose noise SD per axis (mm)")
     ax.set_ylabel("success rate of the scripted attempt")
     ax.set_ylim(0, 1.05)
-    ax.legend(loc="lower left", frameon=False, fontsize=style.font_size - 1)
+    ax.legend(loc="lower left", frameon=False)
     ax.set_title("Success against pose noise", loc="left")
 
     ok = table["success"].to_numpy(bool)
     r = table["offset_mm"].to_numpy(float)
     jitter = np.random.default_rng(0).uniform(-0.06, 0.06, len(r))
-    bx.scatter(r[ok], 1 + jitter[ok], s=9, color=style.outcomes["success"], alpha=0.7)
-    bx.scatter(r[~ok], jitter[~ok], s=9, color=style.outcomes["failure"], alpha=0.7)
+    bx.scatter(r[ok], 1 + jitter[ok], s=5, color=style.outcomes["success"], alpha=0.7)
+    bx.scatter(r[~ok], jitter[~ok], s=5, color=style.outcomes["failure"], alpha=0.7)
     if r50 is not None:
         bx.axvline(r50, color="black", lw=0.8, ls="--")
         bx.annotate(
@@ -93,14 +96,12 @@ def make(
             (r50, 0.5),
             xytext=(4, 0),
             textcoords="offset points",
-            fontsize=style.font_size - 1,
+            fontsize=style.small_font,
         )
     bx.set_yticks([0, 1], ["failed", "seated"])
     bx.set_xlabel("radial offset of the hole (mm)")
     bx.set_ylabel("outcome")
     bx.set_title(f"Each attempt ({len(r)})", loc="left")
-    if fig.get_layout_engine() is None:
-        fig.tight_layout()
     return save_figure(fig, out, style)
 
 

@@ -10,6 +10,10 @@ orange, preemptive blue) with the measured means (solid) and the predictions (da
 derived, dotted: printed). Middle: empirical CDFs of the same makespans. Right (with
 `attempts`): each reactive attempt's peak P(failure) by true outcome, against the
 decision threshold `detect.threshold`: why the detector did or did not say Neg.
+
+On the figure: n, mean ± SD per policy, and the Kruskal-Wallis test of the makespans on
+all episodes (the stage's `kruskal_p`, which the figure recomputes and must match) and
+without single-attempt episodes (the paper's population; `rank_tests`).
 """
 
 from __future__ import annotations
@@ -23,9 +27,40 @@ import numpy as np
 import pandas as pd
 
 from preempt import config
+from preempt.analysis.experiment_stats import kruskal_wallis
 from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
 
 POLICIES = ("reactive", "preemptive")
+
+
+def _p(p: float) -> str:
+    return f"{p:.2g}" if p >= 1e-3 else f"{p:.1e}"
+
+
+def rank_tests(table: pd.DataFrame) -> dict[str, dict[str, float]]:
+    """Kruskal-Wallis, reactive vs preemptive makespans: all episodes and multi-attempt."""
+    span = {p: table[table["policy"] == p] for p in POLICIES}
+    multi = {p: t[t["attempts"] > 1]["makespan_s"].to_numpy(float) for p, t in span.items()}
+    every = {p: t["makespan_s"].to_numpy(float) for p, t in span.items()}
+    out = {"all": kruskal_wallis(every["reactive"], every["preemptive"])}
+    if min(v.size for v in multi.values()) > 0:
+        out["multi"] = kruskal_wallis(multi["reactive"], multi["preemptive"])
+    return out
+
+
+def tests_text(tests: dict[str, dict[str, float]], stage_p: float | None) -> str:
+    """The tests in words; the stage's own p-value must be the recomputed one."""
+    a = tests["all"]
+    if stage_p is not None and not np.isclose(a["p"], stage_p, rtol=1e-6):
+        raise FigureInputError(
+            f"closed_loop.json kruskal_p = {stage_p}, the episodes give {a['p']}: rerun "
+            "`dvc repro sim_closed_loop`"
+        )
+    text = f"Kruskal–Wallis, all episodes ({a['n_a']} vs {a['n_b']}): p = {_p(a['p'])}"
+    if "multi" in tests:
+        m = tests["multi"]
+        text += f"; multi-attempt episodes ({m['n_a']} vs {m['n_b']}): p = {_p(m['p'])}"
+    return text
 
 
 def make(
@@ -55,18 +90,21 @@ def make(
     step = float(style.histogram_bin_s)
     bins = np.arange(0.0, top + step, step)
     ncols = 3 if attempts is not None else 2
-    fig, axes = style.figure(ncols=ncols, figsize=(4.6 * ncols, 3.6))
+    fig, axes = style.print_figure("double", 3.1, ncols=ncols)
     ax, bx = axes[0], axes[1]
     for p in POLICIES:
         x = spans[p]
         if not x.size:
             continue
         colour = style.policy(p)
-        ax.hist(x, bins=bins, color=colour, alpha=0.45, label=f"{p} ({x.size} episodes)")
-        ax.axvline(x.mean(), color=colour, lw=2.0, label=f"{p} mean {x.mean():.1f} s")
+        ax.hist(x, bins=bins, color=colour, alpha=0.45)
+        ax.axvline(
+            x.mean(), color=colour, lw=1.6,
+            label=f"{p}, n = {x.size}: {x.mean():.1f} ± {x.std():.1f} s",
+        )  # fmt: skip
         for label, value, ls in lines[p]:
             if value is not None:
-                ax.axvline(value, color=colour, lw=1.4, ls=ls, label=f"{label} {value:.1f} s")
+                ax.axvline(value, color=colour, lw=1.0, ls=ls, label=f"{label} {value:.1f} s")
         xs = np.sort(x)
         bx.step(
             xs, np.arange(1, xs.size + 1) / xs.size, where="post", color=colour, lw=1.8, label=p
@@ -74,8 +112,8 @@ def make(
         bx.axvline(x.mean(), color=colour, lw=1.0, alpha=0.6)
     ax.set_xlabel("episode makespan (s)")
     ax.set_ylabel("episodes")
-    ax.set_title("Simulated makespans and predictions", loc="left")
-    ax.legend(frameon=False, fontsize=style.font_size - 2)
+    ax.set_title("Makespans, predictions", loc="left")
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=3, frameon=False)
     bx.set_xlabel("episode makespan (s)")
     bx.set_ylabel("fraction of episodes")
     bx.set_ylim(0, 1.02)
@@ -83,8 +121,10 @@ def make(
     bx.legend(frameon=False, loc="lower right")
     if attempts is not None:
         _peaks(axes[2], attempts, style, threshold)
-    if fig.get_layout_engine() is None:
-        fig.tight_layout()
+    fig.suptitle(
+        "Simulated closed loop. " + tests_text(rank_tests(table), metrics.get("kruskal_p")),
+        x=0.01, ha="left", fontsize=style.small_font,
+    )  # fmt: skip
     return save_figure(fig, out, style)
 
 
@@ -102,7 +142,7 @@ def _peaks(ax: Any, attempts: pd.DataFrame, style: Style, threshold: float) -> N
         ax.scatter(
             k + rng.uniform(-0.18, 0.18, y.size),
             y,
-            s=12,
+            s=6,
             alpha=0.7,
             color=style.outcomes[name],
             label=f"{plural} ({y.size})",
@@ -111,8 +151,8 @@ def _peaks(ax: Any, attempts: pd.DataFrame, style: Style, threshold: float) -> N
     ax.set_xticks([0, 1], ["true failures", "true successes"])
     ax.set_ylabel("peak P(failure) in the attempt")
     ax.set_ylim(0, 1.02)
-    ax.set_title("Detector output, reactive attempts", loc="left")
-    ax.legend(frameon=False, fontsize=style.font_size - 2, loc="center")
+    ax.set_title("Peak P(failure), reactive", loc="left")
+    ax.legend(frameon=False, loc="center left")
 
 
 def draw(
