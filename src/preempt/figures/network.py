@@ -109,11 +109,11 @@ def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) ->
     layers = trace_layers(model)
     total = sum(p.numel() for p in model.parameters())
     n = len(layers)
-    fig, ax = style.figure(figsize=(1.55 * n, 2.9))
+    fig, ax = style.print_figure("double", 2.1)
     ax.set_xlim(0, n)
     ax.set_ylim(0, 1)
     ax.axis("off")
-    fs = style.font_size
+    fs, small = style.font_size, style.small_font
     colours = {
         "Input": "#FFFFFF",
         "Conv1D": style.palette["preemptive"],
@@ -143,12 +143,12 @@ def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) ->
             layer.detail.replace(", ", "\n"),
             ha="center",
             va="center",
-            fontsize=fs - 2.5,
+            fontsize=small,
             linespacing=1.1,
         )
         shape = " × ".join(str(s) for s in layer.shape)
         ax.text(
-            x + 0.42, 0.30, shape, ha="center", va="center", fontsize=fs - 1, family="monospace"
+            x + 0.42, 0.30, shape, ha="center", va="center", fontsize=small, family="monospace"
         )
         ax.text(
             x + 0.42,
@@ -156,14 +156,14 @@ def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) ->
             f"{layer.params:,} params" if layer.params else "",
             ha="center",
             va="center",
-            fontsize=fs - 2,
+            fontsize=small,
         )
         if i:
             ax.annotate(
                 "",
                 xy=(x - 0.005, 0.5),
                 xytext=(x - 0.155, 0.5),
-                arrowprops={"arrowstyle": "->", "lw": 1.2},
+                arrowprops={"arrowstyle": "->", "lw": 0.9},
             )
     ax.set_title(
         f"Dilated FCN failure predictor ({total:,} parameters): P(success), P(failure) of "
