@@ -1,0 +1,53 @@
+"""Metrics a person can read: one DVC metrics file, the headline, one terminal row wide.
+
+Every other metrics JSON is declared as an output, so `dvc metrics show` and `dvc exp
+show` list the paper's headline numbers and not thousands of columns.
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from preempt.paths import PROJECT_ROOT
+from preempt.report.rows import HEADLINE
+
+
+def _paths(entries: list[Any]) -> list[str]:
+    return [e if isinstance(e, str) else next(iter(e)) for e in entries]
+
+
+def _declared(kind: str) -> list[str]:
+    """Every path that a stage of dvc.yaml declares under `kind` (foreach bodies included)."""
+    stages = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
+    found = []
+    for stage in stages.values():
+        body = stage.get("do", stage)
+        found += _paths(body.get(kind) or [])
+    return found
+
+
+def test_the_headline_is_the_only_metrics_file() -> None:
+    assert _declared("metrics") == ["paper_figures/headline.json"]
+    outs = _declared("outs")
+    for path in ("paper_figures/metrics.json", "metrics/train.json", "metrics/detect.json"):
+        assert path in outs  # still tracked, as outputs
+
+
+def test_metrics_show_fits_in_a_terminal() -> None:
+    dvc = Path(sys.executable).with_name("dvc")
+    shown = subprocess.run(
+        [str(dvc), "metrics", "show"],
+        cwd=PROJECT_ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=120,
+    ).stdout.splitlines()
+    assert len(shown) == 2, shown  # the header and the headline's row
+    assert max(len(line) for line in shown) <= 120, shown
+    assert set(shown[0].split()[1:]) == set(HEADLINE)
