@@ -1,0 +1,61 @@
+"""fig_calibration: reliability diagrams from a crossfit stage's metrics (synthetic traces)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from preempt.analysis import calibration, oof
+from preempt.analysis.select import Traces
+from preempt.figures import calibration as fig
+from preempt.figures.print_size import measure_pdf, print_problems
+from preempt.figures.style import MIN_FONT_PT, PRINT_WIDTHS, FigureInputError, Style
+from preempt.stages.crossfit import calibration_report
+
+
+def _metrics() -> dict[str, Any]:
+    rng = np.random.default_rng(0)
+    lengths = rng.integers(5, 30, 40)
+    success = np.arange(40) % 2 == 0
+    z = np.concatenate(
+        [rng.normal(0.6 - 1.2 * s, 1, k) for s, k in zip(success, lengths, strict=True)]
+    )
+    p = calibration.sigmoid(3 * z)
+    traces = Traces(
+        probs=np.column_stack([1 - p, p]),
+        step_time_s=np.concatenate([np.arange(k) + 1.0 for k in lengths]),
+        offsets=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+        success=success,
+        duration_s=np.full(40, 30.0),
+        attempt_ids=np.arange(40),
+    )
+    data = oof.OutOfFold(traces=traces, fold=np.arange(40) % 4, header={})
+    settings = {"methods": list(calibration.METHODS), "weighting": "attempt", "bins": 10}
+    report = calibration_report(data, settings)
+    return {"model": "paper_fcn", "attempts": 40, "folds": 4, "calibration": report}
+
+
+def test_calibration_figure_is_reproducible_and_prints_at_double_width(tmp_path: Path) -> None:
+    path = tmp_path / "crossfit.json"
+    path.write_text(json.dumps(_metrics()))
+    style = Style(dpi=60, formats=("png", "pdf"), font_size=8)
+    a = fig.draw("fig_calibration", {"crossfit": path}, tmp_path / "a", style, {})
+    b = fig.draw("fig_calibration", {"crossfit": path}, tmp_path / "b", style, {})
+    for fmt in ("png", "pdf"):
+        assert a[fmt].read_bytes() == b[fmt].read_bytes(), fmt
+    size = measure_pdf(a["pdf"])
+    assert not print_problems(size, PRINT_WIDTHS["double"], MIN_FONT_PT)
+    assert a["png"].stat().st_size > 10_000  # a real picture
+
+
+def test_calibration_figure_refuses_metrics_without_calibration(tmp_path: Path) -> None:
+    path = tmp_path / "crossfit.json"
+    path.write_text(json.dumps({"model": "x"}))
+    with pytest.raises(FigureInputError, match="calibration"):
+        fig.draw("fig_calibration", {"crossfit": path}, tmp_path / "a", Style(), {})
+    with pytest.raises(FigureInputError, match="crossfit=PATH"):
+        fig.draw("fig_calibration", {}, tmp_path / "a", Style(), {})
