@@ -88,11 +88,13 @@ def test_the_table_has_one_line_per_model_and_rule() -> None:
     (section,) = zoo.fragment({"zoo": _metrics()}, {}).sections
     lines = section.markdown.splitlines()
     table = [line for line in lines if line.startswith("| paper_fcn") or line.startswith("| gru")]
+    no_ci = "[—, —] | — | [—, —] | — | [—, —]"  # metrics written before the intervals
+    counts = "3 | 1 | 2 | 0 | 1 | 1 | 12.5 |"
     assert table == [
-        "| paper_fcn | paper | 0.9 | 0 | 1 | 72.0 | 70.0 | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |",
-        "| paper_fcn | cv | 0.97 | 50 | 1 | 61.0 | 65.0 | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |",
-        "| gru | paper | 0.9 | 0 | 50 | 80.0 | 70.0 | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |",
-        "| gru | cv | 0.97 | 50 | 50 | 75.0 | 65.0 | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |",
+        f"| paper_fcn | paper | 0.9 | 0 | 1 | 72.0 | 70.0 | {no_ci} | {counts}",
+        f"| paper_fcn | cv | 0.97 | 50 | 1 | 61.0 | 65.0 | {no_ci} | {counts}",
+        f"| gru | paper | 0.9 | 0 | 50 | 80.0 | 70.0 | {no_ci} | {counts}",
+        f"| gru | cv | 0.97 | 50 | 50 | 75.0 | 65.0 | {no_ci} | {counts}",
     ]
     assert lines[-1] == "Best by training score: **paper_fcn, cv rule**."
 
@@ -105,3 +107,71 @@ def test_no_rows_without_a_best_or_the_train_stage_model() -> None:
     assert frag.rows == []
     assert "Best by training score" not in frag.sections[0].markdown
     assert zoo in SECTIONS and zoo.KEY == "zoo"
+
+
+def _with_policies() -> dict[str, Any]:
+    """The metrics with one stopping policy and intervals, as the zoo now writes them."""
+    m = copy.deepcopy(_metrics())
+
+    def ci(value: float, lo: float, hi: float) -> dict[str, Any]:
+        return {"value_s": value, "ci_s": [lo, hi], "undefined_replicates": 0}
+
+    verdict = {
+        "eq1": ci(58.0, 52.0, 66.0),
+        "replay": ci(55.0, 50.0, 61.0),
+        "vs_paper_rule": {"eq1": ci(-12.0, -18.0, -5.0), "replay": ci(-10.0, -16.0, -3.0)},
+    }
+    stop = {
+        **_rule(0.9, 0, 59.0, 58.0),
+        "kind": "stopping",
+        "cv_makespan_s": 57.0,
+        "verification_intervals": verdict,
+    }
+    del stop["threshold"], stop["start_offset_samples"]
+    m["models"]["paper_fcn"]["policies"] = {"stop": stop}
+    row = {
+        "model": "paper_fcn",
+        "rule": "stop",
+        "threshold": None,
+        "start_offset_samples": 0,
+        "decision_period": 1,
+        "training_score_s": 57.0,
+        "verification_eq1_s": 58.0,
+        "verification_eq1_ci_low_s": 52.0,
+        "verification_eq1_ci_high_s": 66.0,
+        "verification_replay_s": 55.0,
+        "verification_replay_ci_low_s": 50.0,
+        "verification_replay_ci_high_s": 61.0,
+        "vs_paper_eq1_s": -12.0,
+        "vs_paper_eq1_ci_low_s": -18.0,
+        "vs_paper_eq1_ci_high_s": -5.0,
+    }
+    m["best"] = m["stopping_best"] = row
+    m["best_vs_paper_rule"] = {
+        "reference": {"model": "paper_fcn", "rule": "paper"},
+        "eq1": ci(-12.0, -18.0, -5.0),
+        "replay": ci(-10.0, -16.0, -3.0),
+    }
+    return m
+
+
+def test_the_policy_rows() -> None:
+    frag = zoo.fragment({"zoo": _with_policies()}, {})
+    rows = {r.id: r for r in frag.rows}
+    assert {k: rows[k].reproduced for k in list(rows)[4:]} == {
+        "stopping_policy_eq1_s": 58.0,
+        "stopping_policy_replay_s": 55.0,
+        "best_replay_makespan_s": 55.0,
+        "best_replay_ci_high_s": 61.0,
+        "best_vs_paper_rule_diff_s": -12.0,
+        "best_vs_paper_rule_diff_ci_high_s": -5.0,
+    }
+    assert "interval [52.0, 66.0] s; vs the paper's rule -12.0 s [-18.0, -5.0]" in (
+        rows["stopping_policy_eq1_s"].note
+    )
+    assert rows["best_detector"].note.startswith("paper_fcn with policy (policy stop, ")
+    line = next(x for x in frag.sections[0].markdown.splitlines() if "| stop |" in x)
+    assert line == (
+        "| paper_fcn | stop | — | 0 | 1 | 57.0 | 58.0 | [52.0, 66.0] | 55.0 | [50.0, 61.0] | "
+        "-12.0 | [-18.0, -5.0] | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |"
+    )

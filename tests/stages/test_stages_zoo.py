@@ -68,8 +68,10 @@ def test_zoo_outputs(run_dir: Path) -> None:
     metrics = json.loads((run_dir / "zoo.json").read_text())
     assert set(metrics["models"]) == {"paper_fcn", "khanna_fcn", "minirocket"}
     rows = list(csv.DictReader((run_dir / "zoo.csv").open()))
+    policies = ("paper", "cv", "stop", "stop_commit", "stop_issue", "stop_issue_commit",
+                "timed_threshold")  # fmt: skip
     assert [(r["model"], r["rule"]) for r in rows] == [
-        (m, rule) for m in ("paper_fcn", "khanna_fcn", "minirocket") for rule in ("paper", "cv")
+        (m, rule) for m in ("paper_fcn", "khanna_fcn", "minirocket") for rule in policies
     ]
     for name, entry in metrics["models"].items():
         for rule in ("paper_rule", "cv_rule"):
@@ -85,6 +87,12 @@ def test_zoo_outputs(run_dir: Path) -> None:
         "best_eq1_predicted_preemptive_s",
         "optimised_threshold",
         "eq1_optimised_preemptive_s",
+        "stopping_policy_eq1_s",
+        "stopping_policy_replay_s",
+        "best_replay_makespan_s",
+        "best_replay_ci_high_s",
+        "best_vs_paper_rule_diff_s",
+        "best_vs_paper_rule_diff_ci_high_s",
     ]
     assert all(isinstance(r.reproduced, int | float) for r in frag.rows)
     curves = json.loads((run_dir / "curves.json").read_text())

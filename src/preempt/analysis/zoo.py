@@ -25,6 +25,7 @@ from typing import Any
 import numpy as np
 
 from preempt import config
+from preempt.analysis import intervals, policies
 from preempt.analysis.measured import json_safe
 from preempt.analysis.select import (
     Grid,
@@ -37,6 +38,7 @@ from preempt.analysis.select import (
     threshold_grid,
 )
 from preempt.analysis.zoo_table import best_of, point, table_rows
+from preempt.data.episodes import group_episodes
 from preempt.detect.confusion import Confusion, durations
 from preempt.detect.offline import start_indices, stream_traces
 from preempt.detect.rule import DecisionRule
@@ -182,6 +184,39 @@ def _check_grid(name: str, grid_value: float, detect_value: float | None) -> Non
         raise AssertionError(f"{name}: grid Eq. 1 {grid_value} != detect's form {ref}")
 
 
+def _policy_context(
+    store: Any,
+    params: dict[str, Any],
+    val: Traces,
+    ver: Traces,
+    fold: np.ndarray,
+    commit_threshold: float,
+) -> policies.Context:
+    """The training durations, folds and verification bootstrap every policy shares."""
+    time_source = str(config.section(params, "stats", "time_source"))
+    dt = float(config.section(params, "data", "sample_period_s"))
+    train_ids = store.ids(str(params["train"]["experiment"]))
+    boot = config.section(params, "zoo", "policies", "bootstrap")
+    experiment = str(config.section(params, "detect", "experiment"))
+    episode = group_episodes(store.select(experiment), time_source, dt).attempt_episode
+    return policies.Context(
+        val=val,
+        ver=ver,
+        fold=fold,
+        train_ids=np.asarray(train_ids, dtype=np.int64),
+        train_success=store.attempts.loc[train_ids, "success"].to_numpy(dtype=bool),
+        train_duration_s=durations(store, train_ids, time_source, dt),
+        commit_threshold=commit_threshold,
+        dt_s=dt,
+        weights=intervals.weights(
+            episode.loc[ver.attempt_ids].to_numpy(),
+            int(boot["replicates"]),
+            int(config.section(params, "zoo", "selection", "seed")),
+        ),
+        confidence=float(boot["confidence"]),
+    )
+
+
 def evaluate_model(
     name: str,
     scorer: Any,
@@ -244,6 +279,17 @@ def evaluate_model(
         },
         "curves": _curves(g_val, val, surface_ver, chosen.surface_s, min(folds, val.n), seed),
     }
+    t2 = time.perf_counter()
+    ctx = _policy_context(store, params, val, ver, cv_folds(val.success, min(folds, val.n), seed),
+                          float(rule.threshold))  # fmt: skip
+    fixed = {
+        "paper_rule": (g_ver.code[d_paper, t_paper], g_ver.time_s[d_paper, t_paper]),
+        "cv_rule": (g_ver.code[d_cv, t_cv], g_ver.time_s[d_cv, t_cv]),
+    }
+    out["policies"], fixed_intervals, out["_draws"] = policies.evaluate(ctx, zoo["policies"], fixed)
+    for key, value in fixed_intervals.items():
+        out[key]["verification_intervals"] = value
+    out["wall_s"]["policies"] = time.perf_counter() - t2
     _check_grid(name, surface_ver[d_paper, t_paper], paper_ver["eq1"]["derived_step1_s"])
     assert argmin_cell(chosen.surface_s) == (d_cv, t_cv)
     log.info(
@@ -271,6 +317,28 @@ def verification_ids(store: Any, params: dict[str, Any]) -> np.ndarray:
     return subsample(ids, success, zoo["max_attempts"], int(zoo["selection"]["seed"]))
 
 
+def _row_entries(
+    rows: list[dict[str, Any]], entries: list[dict[str, Any]]
+) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """Each table row with its model's entry."""
+    by_model = {e["model"]: e for e in entries}
+    return [(r, by_model[r["model"]]) for r in rows]
+
+
+def _versus_paper(
+    best: dict[str, Any] | None, draws: dict[str, dict[str, Any]], zoo: dict[str, Any]
+) -> dict[str, Any] | None:
+    """The best row against the paper's rule on the train stage's model (paired over the
+    same verification replicates); None without a best or without that model."""
+    reference = str(zoo["from_train_stage"])
+    if best is None or reference not in draws:
+        return None
+    key = {"paper": "paper_rule", "cv": "cv_rule"}.get(best["rule"], best["rule"])
+    conf = float(zoo["policies"]["bootstrap"]["confidence"])
+    diff = intervals.paired(draws[best["model"]][key], draws[reference]["paper_rule"], conf)
+    return {"reference": {"model": reference, "rule": "paper"}, **diff}
+
+
 def summarize(
     entries: list[dict[str, Any]],
     params: dict[str, Any],
@@ -279,8 +347,14 @@ def summarize(
 ) -> tuple[dict[str, Any], dict[str, Any], list[dict[str, Any]]]:
     """(metrics, curves, table rows) of the stage from every model's `evaluate_model`."""
     zoo = config.section(params, "zoo")
+    draws = {e["model"]: e.pop("_draws") for e in entries}
     rows = table_rows(entries)
     best = best_of(rows)
+    stopping_rows = [
+        r
+        for r, e in _row_entries(rows, entries)
+        if e.get("policies", {}).get(r["rule"], {}).get("kind") == "stopping"
+    ]
     summary = {
         "from_train_stage": zoo["from_train_stage"],
         "selection": {
@@ -292,6 +366,8 @@ def summarize(
         },
         "measured_preemptive_s": measured_preemptive_s,
         "best": best,
+        "best_vs_paper_rule": _versus_paper(best, draws, zoo),
+        "stopping_best": best_of(stopping_rows),
     }
     metrics = {
         **summary,

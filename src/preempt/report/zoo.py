@@ -4,7 +4,9 @@ Reads the stage's metrics (`metrics["zoo"]`, the parsed `metrics/zoo.json`): the
 (model, rule) by training score, the protocol's sizes, the measured preemptive makespan
 it is compared with and every model's entry, tabulated by `preempt.analysis.zoo_table`
 (the rows of metrics/zoo.csv). Rows best_detector, best_eq1_predicted_preemptive_s,
-optimised_threshold, eq1_optimised_preemptive_s; a per-model section.
+optimised_threshold, eq1_optimised_preemptive_s, and (issue 17) the stopping policy's and
+the best row's verification makespans with their episode-bootstrap intervals and the
+paired difference against the paper's rule; a per-model section.
 """
 
 from __future__ import annotations
@@ -24,7 +26,13 @@ def _s(x: float | None, fmt: str = ".1f") -> str:
 
 
 def _rule_text(r: dict[str, Any]) -> str:
+    if r["threshold"] is None:  # a fitted policy, not one threshold
+        return f"policy {r['rule']}"
     return f"θ {r['threshold']:.4g}, start +{r['start_offset_samples']} samples"
+
+
+def _ci(lo: float | None, hi: float | None) -> str:
+    return f"[{_s(lo)}, {_s(hi)}]"
 
 
 def _protocol(summary: dict[str, Any]) -> str:
@@ -40,7 +48,7 @@ def _best_rows(summary: dict[str, Any]) -> list[Row]:
     best = summary["best"]
     if best is None:
         return []
-    rule = "the paper's rule" if best["rule"] == "paper" else "CV-selected rule"
+    rule = {"paper": "the paper's rule", "cv": "CV-selected rule"}.get(best["rule"], "policy")
     score = (
         "validation makespan (fixed rule, nothing chosen)"
         if best["rule"] == "paper"
@@ -99,6 +107,85 @@ def _optimised_rows(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list
     ]
 
 
+def _policy_rows(summary: dict[str, Any]) -> list[Row]:
+    """Issue 17's rows: the stopping policy chosen on training, the best row's replay and
+    its paired difference against the paper's rule (none in metrics without them)."""
+    out: list[Row] = []
+    stop = summary.get("stopping_best")
+    if stop is not None:
+        where = (
+            f"{stop['model']}, {stop['rule']} (best stopping variant by training CV "
+            f"{_s(stop['training_score_s'])} s); reactive verification"
+        )
+        out += [
+            Row(
+                "stopping_policy_eq1_s",
+                "Eq. 1 (derived, unit step) makespan of the makespan-optimal stopping policy",
+                None,
+                stop["verification_eq1_s"],
+                "s",
+                f"{where}; 95 % episode-bootstrap interval "
+                f"{_ci(stop['verification_eq1_ci_low_s'], stop['verification_eq1_ci_high_s'])}"
+                f" s; vs the paper's rule {_s(stop['vs_paper_eq1_s'])} s "
+                f"{_ci(stop['vs_paper_eq1_ci_low_s'], stop['vs_paper_eq1_ci_high_s'])}",
+            ),
+            Row(
+                "stopping_policy_replay_s",
+                "counterfactual replay makespan of the stopping policy",
+                None,
+                stop["verification_replay_s"],
+                "s",
+                f"{where}; continuous time (sum of attempt times); interval "
+                + _ci(stop["verification_replay_ci_low_s"], stop["verification_replay_ci_high_s"])
+                + " s",
+            ),
+        ]
+    best, diff = summary["best"], summary.get("best_vs_paper_rule")
+    if best is None or diff is None:
+        return out
+    ref = diff["reference"]
+    what = f"{best['model']}, {_rule_text(best)} (best by training score)"
+    return [
+        *out,
+        Row(
+            "best_replay_makespan_s",
+            "counterfactual replay makespan of the best detector, reactive verification",
+            printed("preemptive_makespan_mean_s"),
+            best["verification_replay_s"],
+            "s",
+            f"{what}; continuous time; 95 % episode-bootstrap interval "
+            f"{_ci(best['verification_replay_ci_low_s'], best['verification_replay_ci_high_s'])}"
+            " s; paper column: the authors' measured preemptive makespan",
+        ),
+        Row(
+            "best_replay_ci_high_s",
+            "upper end of the best detector's replay interval (95 %, episodes)",
+            None,
+            best["verification_replay_ci_high_s"],
+            "s",
+            what,
+        ),
+        Row(
+            "best_vs_paper_rule_diff_s",
+            f"Eq. 1 makespan of the best detector minus {ref['model']} with the paper's rule "
+            "(paired, same verification attempts)",
+            None,
+            diff["eq1"]["value_s"],
+            "s",
+            f"{what}; negative = faster; 95 % paired interval {_ci(*diff['eq1']['ci_s'])} s; "
+            f"replay difference {_s(diff['replay']['value_s'])} s {_ci(*diff['replay']['ci_s'])}",
+        ),
+        Row(
+            "best_vs_paper_rule_diff_ci_high_s",
+            "upper end of that paired difference's interval (below 0: the gain is real)",
+            None,
+            diff["eq1"]["ci_s"][1],
+            "s",
+            f"{what} against {ref['model']} with the paper's rule",
+        ),
+    ]
+
+
 def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
     """The per-model table, with the protocol in words."""
     lines = [
@@ -111,14 +198,22 @@ def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
         "preemptive experiment.",
         "",
         "| model | rule | θ | start | period | training score (s) | verification Eq. 1 (s)"
-        " | TP | FN | TN | FP | NCS | NCF | MTN (s) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        " | Eq. 1 95 % | replay (s) | replay 95 % | Δ Eq. 1 vs paper rule (s) | Δ 95 % "
+        "| TP | FN | TN | FP | NCS | NCF | MTN (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
+        theta = "—" if r["threshold"] is None else format(r["threshold"], ".4g")
         lines.append(
-            f"| {r['model']} | {r['rule']} | {r['threshold']:.4g} | {r['start_offset_samples']} | "
+            f"| {r['model']} | {r['rule']} | {theta} | {r['start_offset_samples']} | "
             f"{r['decision_period']} | {_s(r['training_score_s'])} | "
-            f"{_s(r['verification_eq1_s'])} | {r['tp']} | {r['fn']} | {r['tn']} | {r['fp']} | "
+            f"{_s(r['verification_eq1_s'])} | "
+            f"{_ci(r['verification_eq1_ci_low_s'], r['verification_eq1_ci_high_s'])} | "
+            f"{_s(r['verification_replay_s'])} | "
+            f"{_ci(r['verification_replay_ci_low_s'], r['verification_replay_ci_high_s'])} | "
+            f"{_s(r['vs_paper_eq1_s'])} | "
+            f"{_ci(r['vs_paper_eq1_ci_low_s'], r['vs_paper_eq1_ci_high_s'])} | "
+            f"{r['tp']} | {r['fn']} | {r['tn']} | {r['fp']} | "
             f"{r['ncs']} | {r['ncf']} | {_s(r['mtn_s'])} |"
         )
     best = summary["best"]
@@ -132,6 +227,6 @@ def fragment(metrics: dict[str, Any], params: dict[str, Any]) -> Fragment:
     summary = metrics[KEY]
     rows = table_rows(summary["models"].values())
     return Fragment(
-        rows=_best_rows(summary) + _optimised_rows(summary, rows),
+        rows=_best_rows(summary) + _optimised_rows(summary, rows) + _policy_rows(summary),
         sections=[_section(summary, rows)],
     )
