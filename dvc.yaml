@@ -240,17 +240,23 @@ stages:
       - src/preempt/schema.py
       - src/preempt/yamlio.py
       - src/preempt/stages/__init__.py
+      - src/preempt/stages/_help.py
       - src/preempt/stages/_makespan_calc.py
       - src/preempt/stages/arguments.py
       - src/preempt/stages/makespan.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/makespan_model.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/breakeven.py
+      - src/preempt/figures/style.py
       - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/breakeven.py
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/decision.py
       - src/preempt/makespan/derive.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/rates.py
       - src/preempt/makespan/simulate.py
       - src/preempt/makespan/solver.py
       - src/preempt/makespan/spec.py
@@ -1275,10 +1281,12 @@ stages:
 
   fig6_sweep:
     cmd: preempt figure fig6_sweep --out paper_figures/fig6_sweep --params params.yaml
-      --input sweep=metrics/makespan_sweep.csv
+      --input sweep=metrics/makespan_sweep.csv --input stats=metrics/experiment_stats.json
     deps:
       - metrics/makespan_sweep.csv
+      - metrics/experiment_stats.json
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
@@ -1286,6 +1294,13 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/sweep.py
       - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/chains.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/params.py
+      - src/preempt/makespan/spec.py
+      - src/preempt/makespan/sweep.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1402,6 +1417,31 @@ stages:
       - paper_figures/fig_model_vs_experiment.png:
           cache: false
       - paper_figures/fig_model_vs_experiment.pdf:
+          cache: false
+
+  fig_eq1_erratum:
+    cmd: preempt figure fig_eq1_erratum --out paper_figures/fig_eq1_erratum --params params.yaml
+      --input sweep=metrics/makespan_sweep.csv
+    deps:
+      - metrics/makespan_sweep.csv
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/erratum.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_eq1_erratum.png:
+          cache: false
+      - paper_figures/fig_eq1_erratum.pdf:
           cache: false
 
   fig_adoption_decision:

@@ -138,20 +138,23 @@ def test_a_missing_unknown_or_absent_input_is_one_line(
     base = ["fig6_sweep", "--out", str(tmp_path / "f")]
     rc, errors = _figure(base, caplog)
     assert rc == 2 and errors == [
-        "preempt figure fig6_sweep: needs --input sweep=metrics/makespan_sweep.csv"
+        "preempt figure fig6_sweep: needs --input sweep=metrics/makespan_sweep.csv "
+        "--input stats=metrics/experiment_stats.json"
     ]
     rc, errors = _figure([*base, "--input", f"sweep={tmp_path / 'no.csv'}"], caplog)
     assert rc == 2 and len(errors) == 1
     assert f"--input sweep={tmp_path / 'no.csv'}: no such file" in errors[0]
     rc, errors = _figure([*base, "--input", f"table={tmp_path}"], caplog)
-    assert rc == 2 and errors == ["preempt figure fig6_sweep: no input 'table' (it reads: sweep)"]
+    assert rc == 2 and errors == [
+        "preempt figure fig6_sweep: no input 'table' (it reads: sweep, stats)"
+    ]
     assert not list(tmp_path.glob("f.*"))
 
 
 def test_a_bad_model_file_is_one_line(tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
     decisions = tmp_path / "decisions.csv"
     row = {"attempt_id": 1, "success": False, "code": -1, "duration_s": 30.0}
-    row |= {"decision_index": 400, "source": "ours", "set": "reactive"}
+    row |= {"decision_index": 400, "decision_time_s": 8.0, "source": "ours", "set": "reactive"}
     pd.DataFrame([row]).to_csv(decisions, index=False)
     model = tmp_path / "model.pt"
     model.write_bytes(b"not a checkpoint")

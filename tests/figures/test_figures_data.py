@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -11,53 +12,15 @@ import pandas as pd
 import pytest
 import yaml
 
-from preempt.figures import behavior_tree, histogram, sweep, timeline
-from preempt.figures.episodes import Conventions, policy_episodes
+from preempt.figures import behavior_tree, sweep
+from preempt.figures.episodes import Conventions
 from preempt.figures.style import FigureInputError, Style
 from preempt.paths import PROJECT_ROOT
 
 CONV = Conventions(time_source="samples", sample_period_s=0.02, sd_ddof=0)
 
 
-def test_histogram_png(
-    synthetic_attempts: pd.DataFrame,
-    tmp_path: Path,
-    style: Style,
-    readable_png: Callable[[Path], None],
-) -> None:
-    out = histogram.make(synthetic_attempts, tmp_path / "h", style, CONV)
-    readable_png(out["png"])
-
-
-def test_timeline_picks_median_episode_and_sums_attempts(
-    synthetic_attempts: pd.DataFrame,
-    tmp_path: Path,
-    style: Style,
-    readable_png: Callable[[Path], None],
-) -> None:
-    eps = policy_episodes(synthetic_attempts, CONV)["reactive"]
-    k = timeline.pick_episode(eps, 3)
-    row = eps.table.set_index("episode").loc[k]
-    assert row["n_attempts"] >= 3
-    bars = timeline.episode_bars(synthetic_attempts, eps, k, CONV)
-    assert len(bars) == row["n_attempts"]
-    end = bars["start_s"].iloc[-1] + bars["duration_s"].iloc[-1]
-    assert end == pytest.approx(row["makespan_s"])  # bars laid end to end = makespan
-    assert list(bars["outcome"])[-1] == "success"
-    out = timeline.make(synthetic_attempts, tmp_path / "t", style, CONV)
-    readable_png(out["png"])
-
-
-def test_pick_episode_is_deterministic_and_refuses_short_episodes() -> None:
-    from preempt.data.episodes import Episodes
-
-    table = pd.DataFrame(
-        {"episode": [0, 1, 2, 3], "n_attempts": [3, 1, 4, 3], "makespan_s": [10.0, 5, 30, 20]}
-    )
-    eps = Episodes(table=table, attempt_episode=pd.Series(dtype=int), trailing=())
-    assert timeline.pick_episode(eps, 3) == 3  # median of 10, 30, 20 is 20
-    with pytest.raises(FigureInputError, match="timeline_min_attempts"):
-        timeline.pick_episode(eps, 5)
+# histogram, timeline: tests/figures/test_figures_exemplars.py (issue 15)
 
 
 def _sweep_table() -> pd.DataFrame:
@@ -72,8 +35,10 @@ def _sweep_table() -> pd.DataFrame:
                     "parameter": name,
                     "value": v,
                     "is_experimental": i == 5,
+                    "regime": "mtn_ge_mts" if name == "mtn_s" and v > 40 else "valid",
                     "reactive_s": react[i],
                     "preemptive_s": pre[i],
+                    "saved_s": react[i] - pre[i],
                     "preemption_helps": pre[i] < react[i],
                     "predictor_is_placeholder": True,
                 }
@@ -81,11 +46,23 @@ def _sweep_table() -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+STATS = {
+    "reactive": {"makespan_mean_s": 101.6, "makespan_mean_ci_s": [83.3, 121.5], "episodes": 120},
+    "preemptive": {"makespan_mean_s": 83.4, "makespan_mean_ci_s": [71.3, 96.1], "episodes": 120},
+}
+MEASURED = sweep.measured(STATS, "stats.json")
+
+
 def test_sweep_png_and_shaded_runs(
     tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
 ) -> None:
-    out = sweep.make(_sweep_table(), tmp_path / "s", style)
+    from preempt.figures.print_size import measure_pdf
+
+    style = Style(dpi=60, formats=("png", "pdf"))
+    out = sweep.make(_sweep_table(), MEASURED, tmp_path / "s", style)
     readable_png(out["png"])
+    size = measure_pdf(out["pdf"])  # at print size: double column, text >= 7 pt
+    assert size.width_in <= 7.21 and size.min_font_pt >= 7.0
     assert sweep._runs(np.array([True, True, False, True])) == [(0, 1), (3, 3)]
     assert sweep._runs(np.array([False, False])) == []
 
@@ -95,6 +72,8 @@ def test_sweep_missing_column_is_named(tmp_path: Path) -> None:
     _sweep_table().drop(columns="preemption_helps").to_csv(path, index=False)
     with pytest.raises(FigureInputError, match=r"bad\.csv.*preemption_helps"):
         sweep.read_sweep(path)
+    with pytest.raises(FigureInputError, match=r"stats\.json.*experiment_stats"):
+        sweep.measured({"reactive": STATS["reactive"]}, "stats.json")
 
 
 def test_behavior_tree_png(
@@ -121,6 +100,8 @@ def test_cli_writes_every_format(tmp_path: Path, readable_png: Callable[[Path], 
 
     csv = tmp_path / "sweep.csv"
     _sweep_table().to_csv(csv, index=False)
+    stats = tmp_path / "stats.json"
+    stats.write_text(json.dumps(STATS))
     assert (
         main(
             [
@@ -130,6 +111,8 @@ def test_cli_writes_every_format(tmp_path: Path, readable_png: Callable[[Path], 
                 str(tmp_path / "f"),
                 "--input",
                 f"sweep={csv}",
+                "--input",
+                f"stats={stats}",
                 "--params",
                 str(PROJECT_ROOT / "params.yaml"),
             ]
@@ -184,8 +167,8 @@ def test_figures_are_reproducible_byte_for_byte(tmp_path: Path) -> None:
     style = Style(dpi=50, formats=("png", "pdf"))
     a = behavior_tree.make(tmp_path / "a", style)
     b = behavior_tree.make(tmp_path / "b", style)
-    c = sweep.make(_sweep_table(), tmp_path / "c", style)
-    d = sweep.make(_sweep_table(), tmp_path / "d", style)
+    c = sweep.make(_sweep_table(), MEASURED, tmp_path / "c", style)
+    d = sweep.make(_sweep_table(), MEASURED, tmp_path / "d", style)
     for x, y in ((a, b), (c, d)):
         for fmt in ("png", "pdf"):
             assert x[fmt].read_bytes() == y[fmt].read_bytes(), fmt
@@ -224,8 +207,7 @@ def test_timing_confusion_png(
     detect = _detect_json()
     sets = tc.confusion_sets(detect)
     assert sum(sets["held_out"]["counts"].values()) == 7
-    assert sets["authors_detector"]["counts"]["tn"] == 9
-    readable_png(tc.make(detect, tmp_path / "c", style)["png"])
+    assert sets["authors_detector"]["counts"]["tn"] == 9  # the png: test_figures_exemplars
     only_authors = {"authors_detector": detect["authors_detector"]}
     assert list(tc.confusion_sets(only_authors)) == ["authors_detector"]
     with pytest.raises(FigureInputError, match="neither"):

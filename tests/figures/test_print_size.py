@@ -32,7 +32,6 @@ NOT_YET_AT_PRINT_SIZE = frozenset(
         "fig5b_true_negative",
         "fig5c_false_positive",
         "fig5abc_detector_traces",
-        "fig6_sweep",
         "fig_training_curves",
         "fig_ablation",
         "fig_threshold",

@@ -108,6 +108,22 @@ def test_sweep_regions() -> None:
     assert exp["saved_s"].nunique() == 1  # the same point, whichever parameter is swept
 
 
+def test_sweep_rates_move_against_a_rate_of_other_cost() -> None:
+    op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.6, 0.1, 0.6, 0.1))
+    table = sweep(op, points=21, time_factor=TIME_FACTOR)
+    tp = table[table["parameter"] == "pos_given_success"].sort_values("value")
+    # TP against FN, NCS held (TP against NCS would be flat: both cost MTS and end)
+    assert np.allclose(tp["p_ncs"], 0.5 * 0.3) and tp["value"].max() == pytest.approx(0.7)
+    assert np.allclose(tp["p_tp"] + tp["p_fn"], 0.5 * 0.7)
+    assert tp["preemptive_s"].is_monotonic_decreasing and tp["preemptive_s"].nunique() > 10
+    fp = table[table["parameter"] == "pos_given_failure"].sort_values("value")
+    # FP against TN, NCF held: an FP is a failure left to run (FP against NCF: flat)
+    assert np.allclose(fp["p_ncf"], 0.5 * 0.3) and fp["value"].max() == pytest.approx(0.7)
+    assert fp["preemptive_s"].is_monotonic_increasing and fp["preemptive_s"].nunique() > 10
+    fn = table[table["parameter"] == "neg_given_success"]
+    assert np.allclose(fn["p_tp"], 0.5 * 0.6)  # FN against NCS, TP held
+
+
 def test_sweep_skips_points_where_no_episode_ends() -> None:
     # A detector that never says Pos: P(Neg | success) = 1 aborts every success (infinite).
     op = OperatingPoint(0.5, 40.0, 60.0, 20.0, PredictorRates(0.0, 0.0, 0.1, 0.0))

@@ -8,6 +8,9 @@ size of its `Tf` scaled by the text matrix (`Tm`) and the current transformation
 (`cm`, saved and restored by `q`/`Q`). This reads those operators from the page
 contents and Form XObjects; each stream starts at the identity transformation
 (matplotlib and Graphviz/cairo draw their text in the page stream).
+
+Every glyph counts, sub- and superscripts too: mathtext draws them at 70 % of the label's
+size, so a label with a subscript needs 10 pt to keep them at 7 pt, or plain text (P_NCF).
 """
 
 from __future__ import annotations

@@ -81,7 +81,10 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
             "detector_traces", {"store": STORE}, ("data.detector.decision_threshold",)
         ),
         "fig5d_makespan_histogram": Figure("histogram", {"store": STORE}, _EPISODES),
-        "fig6_sweep": Figure("sweep", {"sweep": "metrics/makespan_sweep.csv"}),
+        "fig6_sweep": Figure(
+            "sweep",
+            {"sweep": "metrics/makespan_sweep.csv", "stats": "metrics/experiment_stats.json"},
+        ),
         "fig_training_curves": Figure(
             "training_curves",
             {"plots": "metrics/train_live/plots/metrics", "train": "metrics/train.json"},
@@ -97,6 +100,9 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
             },
         ),
         "fig_model_vs_experiment": Figure("model_vs_experiment", {"detect": "metrics/detect.json"}),
+        "fig_eq1_erratum": Figure(
+            "erratum", {"sweep": "metrics/makespan_sweep.csv"}, width="single"
+        ),
         "fig_adoption_decision": Figure(
             "adoption", {"decisions": "metrics/detect_decisions.csv"}, ("seed",)
         ),

@@ -4,8 +4,16 @@ The operating point is the experiment's (reactive p_success, MTS, MTF from
 `metrics/experiment_stats.json`) plus the predictor's (MTN and the confusion matrix's
 conditional rates; see `OperatingPoint`). Each swept parameter takes a grid that always
 contains its experimental value (row flagged `is_experimental`, the figure's "X"). The
-table is tidy: one row per (parameter, value), every makespan form side by side, and
+table is tidy: one row per (parameter, value), every makespan form side by side, the
+joint probabilities (`p_tp` ... `p_ncf`) and times the row was evaluated at, and
 `preemption_helps` marking where the preemptive policy saves time.
+
+A swept rate moves against one other rate given the same outcome (`ABSORBED_BY`), the
+rest held. It is never its equal-cost twin: in Eq. 1 a TP and an NCS both cost MTS and
+end the episode, an FP and an NCF both cost MTF and restart, so trading TP against NCS
+or FP against NCF leaves the makespan flat by construction. P(Pos | success) moves
+against FN (a low TP rate means more aborted successes), P(Pos | failure) against TN
+(an FP is a failure not caught); the Neg rates move against the undecided share.
 """
 
 from __future__ import annotations
@@ -39,7 +47,16 @@ SWEEP_PARAMETERS: tuple[str, ...] = (
     "mtf_s",
     "mts_s",
 )
-_RATE_PARTNER = {
+#: swept rate -> the rate given the same outcome that absorbs its change (None: the
+#: undecided share, NCS or NCF); never the twin of equal cost (module docstring)
+ABSORBED_BY: dict[str, str | None] = {
+    "pos_given_success": "neg_given_success",
+    "neg_given_success": None,
+    "neg_given_failure": None,
+    "pos_given_failure": "neg_given_failure",
+}
+#: the other decided rate given the same outcome (with it, at most 1; the rest undecided)
+_OTHER_RATE = {
     "pos_given_success": "neg_given_success",
     "neg_given_success": "pos_given_success",
     "neg_given_failure": "pos_given_failure",
@@ -72,16 +89,29 @@ class OperatingPoint:
     def value(self, parameter: str) -> float:
         if parameter == "p_fail":
             return 1.0 - self.p_success
-        if parameter in _RATE_PARTNER:
+        if parameter in ABSORBED_BY:
             return float(getattr(self.rates, parameter))
         return float(getattr(self, parameter))
+
+    def rate_range(self, parameter: str) -> float:
+        """The most a swept rate can reach: its pair's sum when another rate absorbs it,
+        else 1 minus the other decided rate given its outcome."""
+        absorber = ABSORBED_BY[parameter]
+        if absorber is not None:
+            return self.value(parameter) + float(getattr(self.rates, absorber))
+        return 1.0 - float(getattr(self.rates, _OTHER_RATE[parameter]))
 
     def with_value(self, parameter: str, value: float) -> OperatingPoint:
         """A copy with one parameter changed (the others at their experimental values)."""
         if parameter == "p_fail":
             return replace(self, p_success=1.0 - value)
-        if parameter in _RATE_PARTNER:
-            return replace(self, rates=replace(self.rates, **{parameter: value}))
+        if parameter in ABSORBED_BY:
+            change = {parameter: value}
+            absorber = ABSORBED_BY[parameter]
+            # the pair's sum stays, so the undecided share is held
+            if absorber is not None and value != self.value(parameter):
+                change[absorber] = max(0.0, self.rate_range(parameter) - value)
+            return replace(self, rates=replace(self.rates, **change))
         if parameter in ("mtn_s", "mtf_s", "mts_s"):
             return replace(self, **{parameter: value})
         raise MakespanInputError(f"unknown sweep parameter {parameter!r}; use {SWEEP_PARAMETERS}")
@@ -94,8 +124,8 @@ def grid(op: OperatingPoint, parameter: str, points: int, time_factor: float) ->
     here = op.value(parameter)
     if parameter == "p_fail":
         lo, hi = 0.0, 0.95
-    elif parameter in _RATE_PARTNER:
-        lo, hi = 0.0, 1.0 - float(getattr(op.rates, _RATE_PARTNER[parameter]))
+    elif parameter in ABSORBED_BY:
+        lo, hi = 0.0, op.rate_range(parameter)
     else:
         if time_factor <= 1:
             raise MakespanInputError(f"time_factor = {time_factor}: must be > 1")
@@ -161,6 +191,10 @@ def _row(
         "saved_s": saved,
         "saved_pct": 100.0 * saved / reactive,
         "preemption_helps": bool(saved > 0),
+        **{f"p_{k}": float(v) for k, v in p.probs.items()},
+        "mts_s": p.mts_s,
+        "mtf_s": p.mtf_s,
+        "mtn_s": p.mtn_s,
     }
 
 
@@ -175,7 +209,7 @@ def operating_point_from(
     try:
         reactive = stats["reactive"]
         rates = PredictorRates(
-            **{k: float(predictor[k]) for k in _RATE_PARTNER}  # type: ignore[arg-type]
+            **{k: float(predictor[k]) for k in ABSORBED_BY}  # type: ignore[arg-type]
         )
         return OperatingPoint(
             p_success=float(reactive["p_success"]),
