@@ -1,0 +1,67 @@
+"""The stopping policy's per-step decision against the paper's fixed threshold.
+
+`preempt.detect.online.OnlineDetector` decides each sample with
+`preempt.detect.rule.step_code` (plain Python: a numpy call costs more than the
+arithmetic). The makespan-optimal stopping rule (`preempt.analysis.stopping`) replaces it
+with `StoppingPolicy.decide(t, p_success, p_failure)`: one lookup of the precomputed
+abort band at the step's time and two comparisons. Both are timed on the same 100k
+seeded steps (times over a 72 s attempt, probabilities uniform), one call per step as
+the robot makes it; the band is built from durations shaped like the training
+experiment's (successes ~18.5 s with a long tail, failures ~68 s).
+
+- `policy_decide_us`: one `decide` call (µs); goal: adds < 10 µs to the 0.03 ms step.
+- `policy_vs_fixed_rule`: the fixed rule's step over the policy's (baseline / value).
+- `policy_band_build_ms`: building the band once (at start-up or per V iteration).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from benchmarks.common import best_of, entry
+from preempt.analysis import stopping
+from preempt.detect.rule import step_code
+
+STEPS = 100_000
+
+
+def _policy() -> stopping.StoppingPolicy:
+    rng = np.random.default_rng(0)
+    short = rng.normal(18.5, 0.4, 120)
+    success = np.sort(np.concatenate([short, rng.uniform(25, 70, 21)]))
+    failure = np.sort(rng.normal(68.3, 0.4, 109))
+    settings = stopping.Settings("any", 0.9, 0.0, dt_s=0.02, t_max_s=72.0)
+    return stopping.build(stopping.Durations(success, failure), 50.0, settings)
+
+
+def run() -> list[dict[str, Any]]:
+    rng = np.random.default_rng(1)
+    t = (rng.uniform(7.0, 72.0, STEPS)).tolist()
+    pf = rng.uniform(0.0, 1.0, STEPS)
+    ps = (1.0 - pf).tolist()
+    pf = pf.tolist()
+    t0 = time.perf_counter()
+    policy = _policy()
+    build_ms = (time.perf_counter() - t0) * 1e3
+    decide = policy.decide
+
+    def with_policy() -> None:
+        for a, b, c in zip(t, ps, pf, strict=True):
+            decide(a, b, c)
+
+    def with_fixed() -> None:
+        for b, c in zip(ps, pf, strict=True):
+            step_code(b, c, 0.9)
+
+    policy_us = best_of(with_policy, 5) / STEPS * 1e6
+    fixed_us = best_of(with_fixed, 5) / STEPS * 1e6
+    return [
+        entry("policy_decide_us", policy_us, "us"),
+        entry("fixed_rule_step_us", fixed_us, "us"),
+        entry("policy_vs_fixed_rule", policy_us, "us", fixed_us, fixed_us / policy_us),
+        entry("policy_added_us", policy_us - fixed_us, "us"),
+        entry("policy_band_build_ms", build_ms, "ms"),
+    ]
