@@ -29,6 +29,9 @@ from preempt.paths import PROJECT_ROOT
 TOP_LAYERS = ("preempt.stages", "preempt.report", "preempt.cli")
 #: the dispatcher every stage passes through; it holds no stage logic (see cli.py)
 DISPATCH = "preempt.cli"
+# Modules allowed one deferred import, each for start-up time: the command dispatcher, and
+# the Ray launcher, which Hydra's plugin scan imports on every start (Ray takes seconds).
+LAZY_IMPORTERS = {DISPATCH, "hydra_plugins.preempt_ray_launcher.ray_launcher"}
 
 
 def preempt_imports(src: Path) -> dict[str, set[str]]:
@@ -55,10 +58,10 @@ def _top_level_ok(node: ast.stmt) -> bool:
 
 
 def nested_imports(src: Path) -> list[str]:
-    """`module:line` for each import that is not at module top (cli.py excepted)."""
+    """`module:line` for each import that is not at module top (LAZY_IMPORTERS excepted)."""
     bad = []
     for name, path in package_modules(src).items():
-        if name == DISPATCH:
+        if name in LAZY_IMPORTERS:
             continue
         tree = ast.parse(path.read_text(), filename=str(path))
         top = {id(n) for n in tree.body if isinstance(n, ast.Import | ast.ImportFrom)}
