@@ -415,8 +415,14 @@ stages:
       - src/preempt/stages/__init__.py
       - src/preempt/stages/zoo.py
       - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/bounds.py
+      - src/preempt/analysis/intervals.py
       - src/preempt/analysis/measured.py
+      - src/preempt/analysis/policies.py
+      - src/preempt/analysis/replay.py
       - src/preempt/analysis/select.py
+      - src/preempt/analysis/stopping.py
+      - src/preempt/analysis/timed_threshold.py
       - src/preempt/analysis/zoo.py
       - src/preempt/analysis/zoo_table.py
       - src/preempt/data/__init__.py
@@ -728,6 +734,7 @@ stages:
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/sequence.py
+      - src/preempt/figures/sim_view.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
       - src/preempt/paths.py
@@ -762,6 +769,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
+      - src/preempt/figures/graph.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -771,6 +779,7 @@ stages:
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -796,6 +805,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
+      - src/preempt/figures/graph.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -805,6 +815,7 @@ stages:
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -821,22 +832,34 @@ stages:
 
   fig2c_timeline:
     cmd: preempt figure fig2c_timeline --out paper_figures/fig2c_timeline --params params.yaml
-      --input store=${dataset.store}
+      --input store=${dataset.store} --input decisions=metrics/detect_decisions.csv
     deps:
       - ${dataset.store}
+      - metrics/detect_decisions.csv
       - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/replay.py
       - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
       - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/rule.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/episodes.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/figures/timeline.py
       - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
+      - src/preempt/numfmt.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -855,10 +878,14 @@ stages:
   fig2d_timing_confusion:
     cmd: preempt figure fig2d_timing_confusion --out paper_figures/fig2d_timing_confusion
       --params params.yaml --input detect=metrics/detect.json
+      --input decisions=metrics/detect_decisions.csv
     deps:
       - metrics/detect.json
+      - metrics/detect_decisions.csv
       - src/preempt/__init__.py
       - src/preempt/config.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/rule.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -888,6 +915,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
+      - src/preempt/figures/graph.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -897,6 +925,7 @@ stages:
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -922,6 +951,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
+      - src/preempt/figures/graph.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -931,6 +961,7 @@ stages:
       - src/preempt/makespan/params.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -963,9 +994,11 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/sequence.py
       - src/preempt/figures/setup.py
+      - src/preempt/figures/sim_view.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
       - src/preempt/paths.py
@@ -1035,6 +1068,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/behavior_tree.py
+      - src/preempt/figures/graph.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -1074,6 +1108,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/our_traces.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
@@ -1129,6 +1164,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/our_traces.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
@@ -1184,6 +1220,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/our_traces.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
@@ -1230,6 +1267,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
@@ -1249,8 +1287,10 @@ stages:
   fig5d_makespan_histogram:
     cmd: preempt figure fig5d_makespan_histogram --out paper_figures/fig5d_makespan_histogram
       --params params.yaml --input store=${dataset.store}
+      --input stats=metrics/experiment_stats.json
     deps:
       - ${dataset.store}
+      - metrics/experiment_stats.json
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
@@ -1444,6 +1484,66 @@ stages:
       - paper_figures/fig_eq1_erratum.pdf:
           cache: false
 
+  fig_trajectories:
+    cmd: preempt figure fig_trajectories --out paper_figures/fig_trajectories
+      --params params.yaml --input store=${dataset.store} --input model=models
+      --input decisions=metrics/detect_decisions.csv
+    deps:
+      - ${dataset.store}
+      - models
+      - metrics/detect_decisions.csv
+      - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/trajectories.py
+      - src/preempt/columns.py
+      - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
+      - src/preempt/detect/__init__.py
+      - src/preempt/detect/confusion.py
+      - src/preempt/detect/offline.py
+      - src/preempt/detect/rule.py
+      - src/preempt/detect/scorer.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/detector_traces.py
+      - src/preempt/figures/exemplars.py
+      - src/preempt/figures/our_traces.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/figures/trajectories.py
+      - src/preempt/io.py
+      - src/preempt/makespan/__init__.py
+      - src/preempt/makespan/formulas.py
+      - src/preempt/makespan/measured.py
+      - src/preempt/makespan/params.py
+      - src/preempt/models/__init__.py
+      - src/preempt/models/arguments.py
+      - src/preempt/models/base.py
+      - src/preempt/models/fcn.py
+      - src/preempt/models/recurrent.py
+      - src/preempt/models/registry.py
+      - src/preempt/models/rocket.py
+      - src/preempt/models/transformer.py
+      - src/preempt/numfmt.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+      - detect
+      - data.window
+      - data.sample_period_s
+      - stats.time_source
+      - data.detector.decision_threshold
+    outs:
+      - paper_figures/fig_trajectories.png:
+          cache: false
+      - paper_figures/fig_trajectories.pdf:
+          cache: false
+
   fig_adoption_decision:
     cmd: preempt figure fig_adoption_decision --out paper_figures/fig_adoption_decision
       --params params.yaml --input decisions=metrics/detect_decisions.csv
@@ -1515,7 +1615,11 @@ stages:
       - metrics/sim/closed_loop_attempts.csv
       - metrics/sim/closed_loop.json
       - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/experiment_stats.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py

@@ -24,20 +24,15 @@ from preempt.paths import PROJECT_ROOT
 NOT_YET_AT_PRINT_SIZE = frozenset(
     {
         "fig1_sequence",
-        "fig2c_timeline",
-        "fig2d_timing_confusion",
         "fig4b_network",
         "fig4c_behavior_tree",
         "fig5a_unclassified",
         "fig5b_true_negative",
         "fig5c_false_positive",
-        "fig5abc_detector_traces",
+        "fig_trajectories",  # needs models/ (not yet in this checkout)
         "fig_training_curves",
-        "fig_ablation",
         "fig_threshold",
         "fig_model_vs_experiment",
-        "fig_sim_calibration",
-        "fig_sim_closed_loop",
     }
 )
 

@@ -54,10 +54,12 @@ class Figure:
 
 _CHAIN = Figure("chains", {"makespan": "metrics/makespan.json"}, graphviz=True)
 _EPISODES = ("stats.time_source", "stats.sd_ddof", "data.sample_period_s")
+_DECISIONS = "metrics/detect_decisions.csv"
 _OURS = Figure(
     "our_traces",
-    {"store": STORE, "model": "models", "decisions": "metrics/detect_decisions.csv"},
+    {"store": STORE, "model": "models", "decisions": _DECISIONS},
     ("detect", "data.window", "data.sample_period_s", "stats.time_source"),
+    width="single",
 )
 _RENDER = Figure("sequence", params=("sim", "seed"))
 
@@ -67,8 +69,10 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
         "fig1_sequence": _RENDER,
         "fig2a_mdp_reactive": _CHAIN,
         "fig2b_mdp_preemptive": _CHAIN,
-        "fig2c_timeline": Figure("timeline", {"store": STORE}, _EPISODES),
-        "fig2d_timing_confusion": Figure("timing_confusion", {"detect": "metrics/detect.json"}),
+        "fig2c_timeline": Figure("timeline", {"store": STORE, "decisions": _DECISIONS}, _EPISODES),
+        "fig2d_timing_confusion": Figure(
+            "timing_confusion", {"detect": "metrics/detect.json", "decisions": _DECISIONS}
+        ),
         "fig3a_mjp_reactive": _CHAIN,
         "fig3b_mjp_preemptive": _CHAIN,
         "fig4a_setup": Figure("setup", params=_RENDER.params),
@@ -80,7 +84,9 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
         "fig5abc_detector_traces": Figure(
             "detector_traces", {"store": STORE}, ("data.detector.decision_threshold",)
         ),
-        "fig5d_makespan_histogram": Figure("histogram", {"store": STORE}, _EPISODES),
+        "fig5d_makespan_histogram": Figure(
+            "histogram", {"store": STORE, "stats": "metrics/experiment_stats.json"}, _EPISODES
+        ),
         "fig6_sweep": Figure(
             "sweep",
             {"sweep": "metrics/makespan_sweep.csv", "stats": "metrics/experiment_stats.json"},
@@ -102,6 +108,9 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
         "fig_model_vs_experiment": Figure("model_vs_experiment", {"detect": "metrics/detect.json"}),
         "fig_eq1_erratum": Figure(
             "erratum", {"sweep": "metrics/makespan_sweep.csv"}, width="single"
+        ),
+        "fig_trajectories": Figure(
+            "trajectories", _OURS.inputs, (*_OURS.params, "data.detector.decision_threshold")
         ),
         "fig_adoption_decision": Figure(
             "adoption", {"decisions": "metrics/detect_decisions.csv"}, ("seed",)
