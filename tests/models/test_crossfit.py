@@ -13,8 +13,10 @@ from builders import tiny_store
 
 from preempt import config
 from preempt.analysis import calibration, oof
+from preempt.analysis.zoo import build_traces
 from preempt.cli import main as cli_main
 from preempt.data.store import Store
+from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import load_scorer
 from preempt.io import MARKER
 from preempt.training import crossfit
@@ -95,6 +97,13 @@ def test_out_of_fold_traces_come_from_the_fold_that_held_the_attempt(
         start = int(cf_store.attempts.loc[aid, "contact_index"])
         expected = scorers[f].stream_probs(cf_store.ft[cf_store.rows(aid)][start:])
         np.testing.assert_allclose(tr.probs[tr.offsets[j] : tr.offsets[j + 1]], expected)
+    rule = DecisionRule.from_params(params["detect"], window=350)
+    for source in ("samples", "timestamps"):  # the zoo's traces, to the bit
+        ids = cf_store.ids("reactive")
+        ours = crossfit.held_out_traces(cf_store, ids, scorers[0], rule, source, 0.02)
+        zoo = build_traces(cf_store, ids, scorers[0], rule, source, 0.02)
+        for name in oof.TRACE_ARRAYS:
+            np.testing.assert_array_equal(getattr(ours, name), getattr(zoo, name))
     assert result.refit_metrics is not None
     assert result.refit_metrics["train_attempts"] + result.refit_metrics["val_attempts"] == 18
     assert len(result.wall_s["folds_fit"]) == 3 and result.wall_s["refit_fit"] > 0

@@ -35,9 +35,10 @@ import torch
 
 from preempt.analysis import oof
 from preempt.analysis.downstream import scorer_of as torch_scorer_of
-from preempt.analysis.select import cv_folds
-from preempt.analysis.zoo import build_traces, subsample
+from preempt.analysis.select import Traces, cv_folds
 from preempt.data.store import Store
+from preempt.detect.confusion import durations, sample_times
+from preempt.detect.offline import start_indices, stream_traces
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import RocketScorer, load_scorer, with_period
 from preempt.training.data import attempt_set
@@ -73,9 +74,35 @@ def plan(params: dict[str, Any], store: Any, k: int, seed: int, limit: int | Non
     full = attempt_set(store, params["train"]["experiment"], int(params["data"]["window"]))
     ids = np.sort(full.attempt_ids)
     success = store.attempts.loc[ids, "success"].to_numpy(dtype=bool)
-    ids = subsample(ids, success, limit, seed)
-    success = store.attempts.loc[ids, "success"].to_numpy(dtype=bool)
+    if limit is not None and limit < ids.size:  # half successes, half failures, seeded
+        rng = np.random.default_rng(seed)
+        quota = {True: limit // 2, False: limit - limit // 2}
+        ids = np.sort(
+            np.concatenate([rng.permutation(ids[success == s])[: quota[s]] for s in quota])
+        )
+        success = store.attempts.loc[ids, "success"].to_numpy(dtype=bool)
     return FoldPlan(attempt_ids=ids, fold=cv_folds(success, k, seed), k=k, seed=seed)
+
+
+def held_out_traces(
+    store: Store, ids: np.ndarray, scorer: Any, rule: DecisionRule, time_source: str, dt: float
+) -> Traces:
+    """`scorer`'s traces of attempts `ids` from the rule's start: each window's
+    probabilities and decision time (`preempt.analysis.zoo.build_traces`' convention;
+    not imported from there, so this module does not depend on the zoo's policies)."""
+    ids = np.asarray(ids, dtype=np.int64)
+    starts = start_indices(store, ids, rule)
+    probs, offsets = stream_traces(store, ids, scorer, starts)
+    owner = np.repeat(np.arange(ids.size), np.diff(offsets))
+    last = starts[owner] + rule.window - 1 + np.arange(owner.size) - offsets[owner]
+    return Traces(
+        probs=probs,
+        step_time_s=sample_times(store, ids[owner], last, time_source, dt),
+        offsets=offsets.astype(np.int64),
+        success=store.attempts.loc[ids, "success"].to_numpy(dtype=bool),
+        duration_s=durations(store, ids, time_source, dt),
+        attempt_ids=ids,
+    )
 
 
 def restricted(store: Store, train_ids: np.ndarray, experiment: str) -> Store:
@@ -178,11 +205,8 @@ def cross_fit(
             params, store, fold_plan.train_ids(f), work_dir / FOLD_DIR.format(f), progress
         )
         t0 = time.perf_counter()
-        parts.append(
-            build_traces(
-                store, fold_plan.held_ids(f), scorer_of(trained, params), rule, time_source, dt
-            )
-        )
+        scorer = scorer_of(trained, params)
+        parts.append(held_out_traces(store, fold_plan.held_ids(f), scorer, rule, time_source, dt))
         wall["folds_fit"].append(seconds)
         wall["folds_traces"].append(time.perf_counter() - t0)
         models.append(trained)
