@@ -254,25 +254,32 @@ def test_eq1_with_the_authors_statistics_on_a_synthetic_preemptive_set() -> None
 
 
 def test_model_vs_experiment_figure(tmp_path: Path) -> None:
+    from preempt.figures.print_size import measure_pdf
+
     held = random_reactive(np.random.default_rng(5))
     mve = versus(held)
     detect = {"bounds": mve.pop("bounds"), "model_vs_experiment": mve}
-    gs = fig.groups(detect)
-    assert [g.colour for g in gs] == ["reactive", "preemptive", "preemptive", "oracle"]
-    assert gs[1].measured == 80.0 and gs[0].measured == pytest.approx(
-        mve["measured_reactive_from_attempts_s"]
-    )
-    forms = {e.form for g in gs for e in g.entries}
-    assert forms == {"measured", "printed", "derived", "continuous", "replay", "bound"}
-    replayed = [e for e in gs[2].entries if e.form == "replay"]
+    rows = fig.entries(detect)
+    assert [g for g, _ in fig.GROUPS] == list(dict.fromkeys(e.group for e in rows))
+    identity = [e for e in rows if e.group == "identity"]
+    # continuous Eq. 9 from the same attempts is the measured reactive mean, exactly
+    assert identity[0].form == "continuous"
+    assert identity[0].value == pytest.approx(mve["measured_reactive_from_attempts_s"])
+    assert identity[0].error_pct == pytest.approx(0.0, abs=1e-9)
+    ours = [e for e in rows if e.colour == "ours"]
+    assert ours and all(e.group == "out_of_sample" and e.measured == 80.0 for e in ours)
+    replayed = [e for e in rows if e.form == "replay"]
     assert replayed[0].value == mve["replay"]["structure"]["expected_s"]
     assert replayed[0].ci == tuple(mve["replay"]["structure"]["ci_s"])
     path = tmp_path / "d.json"
     path.write_text(json.dumps(detect))
-    written = fig.draw("fig_model_vs_experiment", {"detect": path}, tmp_path / "f", Style(), {})
+    style = Style(formats=("png", "pdf"))
+    written = fig.draw("fig_model_vs_experiment", {"detect": path}, tmp_path / "f", style, {})
     assert written["png"].stat().st_size > 10_000
+    size = measure_pdf(written["pdf"])
+    assert size.width_in <= 7.21 and size.min_font_pt >= 7.0
     with pytest.raises(FigureInputError, match="model_vs_experiment"):
-        fig.groups({"bounds": {}})
+        fig.entries({"bounds": {}})
 
 
 def test_identities_on_the_real_data(real_store: Any) -> None:

@@ -32,7 +32,6 @@ NOT_YET_AT_PRINT_SIZE = frozenset(
         "fig_trajectories",  # needs models/ (not yet in this checkout)
         "fig_training_curves",
         "fig_threshold",
-        "fig_model_vs_experiment",
     }
 )
 

@@ -1,22 +1,29 @@
-"""Model against experiment: every predicted makespan beside the measured one it predicts.
+"""Model against experiment: the paper's "not exceeding 3 % error", told apart from the
+identity it rests on.
 
-Reads the detect stage's `metrics/detect.json` (input key `detect`): its
-`model_vs_experiment` block (each prediction with a bootstrap interval over resampled
-episodes, and experiment_stats' measured means with their intervals) and `bounds`.
-Three groups of rows, each against its measured makespan with the paper's ±3 % band:
+Reads the detect stage's `metrics/detect.json` (input key `detect`), its
+`model_vs_experiment` block: each prediction with a bootstrap interval over resampled
+episodes, and experiment_stats' measured means with theirs. Every prediction is drawn as
+its error against the measured makespan it predicts (%), with the paper's ±3 % band and,
+behind each row, the measured mean's own 95 % interval (what n = 120 episodes can
+resolve). The rows fall in three groups, by where the prediction's statistics come from:
 
-- reactive policy: Eq. 9 as printed, derived (1 s step) and continuous, against the
-  measured reactive makespan (Twist-Reactive-Verification);
-- the authors' detector: Eq. 1 with its statistics reconstructed from
-  Twist-Preemptive-Verification (printed, derived, continuous; and with the reactive
-  MTS / MTF), against the measured preemptive makespan;
-- our detector at the paper's rule: Eq. 1 from our confusion matrix on the reactive
-  attempts (printed, derived, continuous) and the counterfactual replay (structure-
-  preserving and fully resampled), against the same measured preemptive makespan (the
-  paper's comparison; the authors' detector, not ours, produced that measurement);
+- **by construction**: the continuous form (no 1 s step) with p, MTS, MTF (and the
+  detector's rates, MTN) estimated from the very attempts whose makespan it predicts.
+  MTS + MTF · n_F / n_S is the total attempt time over the number of episodes, i.e. the
+  measured mean: Eq. 9 on the reactive attempts is exact, Eq. 1 with the authors'
+  detector on the preemptive ones is exact up to the samples recorded after each Neg.
+  Agreement here validates nothing;
+- **the paper's forms, same attempts**: the same statistics in the printed / discrete
+  forms (the "1 +" per attempt). Their error is the step, h · E[attempts], plus for the
+  printed Eq. 1 its missing P_NCF: the "≤ 3 %" is this row group;
+- **out of sample**: statistics from other attempts than those measured, the test a
+  model can fail: Eq. 1 with our detector's rates and MTN from the reactive attempts,
+  the counterfactual replay of our detector, and the authors' detector's rates with the
+  reactive experiment's MTS / MTF, each against the measured preemptive makespan.
 
-and the oracle bound. Colours: reactive orange, preemptive (authors) blue, ours reddish
-purple, oracle green (`Style.policy`); the marker says the form.
+Colours: reactive orange (Eq. 9), the authors' detector blue, ours reddish purple
+(`Style.policy`); the marker says the form.
 """
 
 from __future__ import annotations
@@ -29,31 +36,28 @@ from typing import Any
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
-from preempt.figures.style import FigureInputError, Style, read_json, save_figure
+from preempt.figures.style import OKABE_ITO, FigureInputError, Style, read_json, save_figure
 
-#: the paper's claim: Eq. 1 predicts the measured makespans within 3 %
+#: the paper's claim: the model is within 3 % of the measured makespans
 CLAIM_PCT = 3.0
-MARKERS = {
-    "measured": "s",
-    "printed": "v",
-    "derived": "o",
-    "continuous": "D",
-    "replay": "*",
-    "bound": "P",
-}
+CLAIM_COLOUR = OKABE_ITO["yellow"]
+MARKERS = {"continuous": "D", "printed": "v", "derived": "o", "replay": "*"}
 FORM_LABELS = {
-    "measured": "measured (episode bootstrap CI)",
-    "printed": "as printed",
+    "continuous": "continuous time",
+    "printed": "as printed (1 s step)",
     "derived": "derived, 1 s step",
-    "continuous": "derived, continuous time",
     "replay": "counterfactual replay",
-    "bound": "bound",
 }
+GROUPS = (
+    ("identity", "By construction: continuous form, the same attempts"),
+    ("paper", "The paper's forms, same attempts: the 1 s step"),
+    ("out_of_sample", "Out of sample: statistics from other attempts"),
+)
 
 
 @dataclass(frozen=True)
 class Entry:
-    """One row of the figure: a makespan (s) with its interval, in a group."""
+    """One prediction (s) with its interval, against one measured makespan (s)."""
 
     group: str
     label: str
@@ -61,193 +65,198 @@ class Entry:
     ci: tuple[float, float] | None
     form: str
     colour: str  # a policy of `Style.policy`
+    measured: float
+    measured_ci: tuple[float, float] | None
+
+    @property
+    def error_pct(self) -> float:
+        return 100.0 * (self.value - self.measured) / self.measured
+
+    def pct(self, seconds: tuple[float, float]) -> tuple[float, float]:
+        """An interval (s) as errors against the measured makespan (%)."""
+        return (
+            100.0 * (seconds[0] - self.measured) / self.measured,
+            100.0 * (seconds[1] - self.measured) / self.measured,
+        )
 
 
-@dataclass(frozen=True)
-class Group:
-    """Rows compared with one measured makespan (None: no band)."""
-
-    title: str
-    measured: float | None
-    colour: str
-    entries: tuple[Entry, ...]
+def _signed(pct: float) -> str:
+    """An error in %, with two decimals where one would round it to 0 (the identities)."""
+    if abs(pct) < 0.005:
+        return "0.00"
+    return f"{pct:+.2f}" if abs(pct) < 0.5 else f"{pct:+.1f}"
 
 
-def _ci(block: Mapping[str, Any] | None) -> tuple[float, float] | None:
-    ci = (block or {}).get("ci_s")
-    if not ci or ci[0] is None or ci[1] is None:
+def _ci(values: Any) -> tuple[float, float] | None:
+    if not values or values[0] is None or values[1] is None:
         return None
-    return float(ci[0]), float(ci[1])
+    return float(values[0]), float(values[1])
 
 
-def _pred(
-    group: str, label: str, block: Mapping[str, Any] | None, form: str, colour: str
-) -> list[Entry]:
-    if not block or block.get("value") is None:
-        return []
-    return [Entry(group, label, float(block["value"]), _ci(block), form, colour)]
-
-
-def groups(detect: Mapping[str, Any]) -> list[Group]:
+def entries(detect: Mapping[str, Any]) -> list[Entry]:
     """The figure's rows from a detect.json (raises if it has no comparison block)."""
     mve = detect.get("model_vs_experiment")
-    if not isinstance(mve, Mapping):
+    if not isinstance(mve, Mapping) or not isinstance(mve.get("measured"), Mapping):
         raise FigureInputError(
-            "detect JSON has no model_vs_experiment block: rerun `dvc repro detect` "
-            "(it needs a trained model)"
+            "detect JSON has no model_vs_experiment block with measured makespans: rerun "
+            "`dvc repro detect` (it needs a trained model)"
         )
-    meas = mve.get("measured") or {}
-    react_m = meas.get("reactive_s", mve.get("measured_reactive_from_attempts_s"))
-    pre_m = meas.get("preemptive_s")
+    meas = dict(mve["measured"])
+    # without experiment_stats' mean, the reactive one is the attempts' (no interval)
+    meas.setdefault("reactive_s", mve.get("measured_reactive_from_attempts_s"))
+    reference = {
+        pol: (float(meas[f"{pol}_s"]), _ci(meas.get(f"{pol}_ci_s")))
+        for pol in ("reactive", "preemptive")
+        if meas.get(f"{pol}_s") is not None
+    }
+    out: list[Entry] = []
 
-    def measured(group: str, label: str, key: str, colour: str) -> list[Entry]:
-        if meas.get(f"{key}_s") is None:
-            return []
-        ci = meas.get(f"{key}_ci_s")
-        interval = (float(ci[0]), float(ci[1])) if ci else None
-        return [Entry(group, label, float(meas[f"{key}_s"]), interval, "measured", colour)]
+    def add(group: str, label: str, block: Any, form: str, colour: str, against: str) -> None:
+        if against not in reference or not isinstance(block, Mapping):
+            return
+        if block.get("value") is None:
+            return
+        m, m_ci = reference[against]
+        value, ci = float(block["value"]), _ci(block.get("ci_s"))
+        out.append(Entry(group, label, value, ci, form, colour, m, m_ci))
 
-    g1 = "Reactive policy (no predictor): Eq. 9"
-    eq9 = mve["eq9"]
-    reactive = [
-        *measured(g1, "measured, Twist-Reactive-Verification", "reactive", "reactive"),
-        *_pred(g1, "Eq. 9 as printed", eq9.get("printed_s"), "printed", "reactive"),
-        *_pred(g1, "Eq. 9 derived (1 s step)", eq9.get("derived_step1_s"), "derived", "reactive"),
-        *_pred(g1, "Eq. 9 continuous", eq9.get("derived_step0_s"), "continuous", "reactive"),
-    ]
-    g2 = "Preemptive, the authors' detector: Eq. 1 with its reconstructed statistics"
+    eq9, ours, rep = mve.get("eq9") or {}, mve.get("eq1_ours") or {}, mve.get("replay") or {}
     au = mve.get("eq1_authors") or {}
     au_ci = au.get("ci_s") or {}
 
-    def authors(label: str, key: str, form: str) -> list[Entry]:
-        if au.get(key) is None:
-            return []
-        return _pred(g2, label, {"value": au[key], "ci_s": au_ci.get(key)}, form, "preemptive")
+    def authors(key: str) -> dict[str, Any] | None:
+        return None if au.get(key) is None else {"value": au[key], "ci_s": au_ci.get(key)}
 
-    transfer = au.get("with_reactive_mts_mtf") or {}
-    authors_rows = [
-        *measured(g2, "measured, Twist-Preemptive-Verification", "preemptive", "preemptive"),
-        *authors("Eq. 1 as printed", "printed_s", "printed"),
-        *authors("Eq. 1 derived (1 s step)", "derived_step1_s", "derived"),
-        *authors("Eq. 1 continuous", "derived_step0_s", "continuous"),
-        *_pred(
-            g2,
-            "Eq. 1 derived, reactive MTS/MTF",
-            transfer.get("derived_step1_s"),
-            "derived",
-            "preemptive",
-        ),
-    ]
-    g3 = "Our detector at the paper's rule on the reactive attempts, vs measured preemptive"
-    eq1 = mve["eq1_ours"]
-    rep = mve["replay"]
-    ours = [
-        *_pred(g3, "Eq. 1 as printed", eq1.get("printed_s"), "printed", "ours"),
-        *_pred(g3, "Eq. 1 derived (1 s step)", eq1.get("derived_step1_s"), "derived", "ours"),
-        *_pred(g3, "Eq. 1 continuous", eq1.get("derived_step0_s"), "continuous", "ours"),
-    ]
-    for method, label in (("structure", "replay, real episodes"), ("resampled", "replay, iid")):
-        r = rep.get(method)
-        if r:
-            ours += _pred(
-                g3, label, {"value": r["expected_s"], "ci_s": r["ci_s"]}, "replay", "ours"
-            )
-    g4 = "Lower bound"
-    oracle = _pred(g4, "oracle (right at the first window)", mve.get("oracle"), "bound", "oracle")
-    out = [
-        Group(g1, react_m, "reactive", tuple(reactive)),
-        Group(g2, pre_m, "preemptive", tuple(authors_rows)),
-        Group(g3, pre_m, "preemptive", tuple(ours)),
-        Group(g4, None, "oracle", tuple(oracle)),
-    ]
-    return [g for g in out if g.entries]
+    transfer = (au.get("with_reactive_mts_mtf") or {}).get("derived_step1_s")
+    add(
+        "identity",
+        "Eq. 9, reactive attempts",
+        eq9.get("derived_step0_s"),
+        "continuous",
+        "reactive",
+        "reactive",
+    )
+    add(
+        "identity",
+        "Eq. 1, authors' detector, preemptive",
+        authors("derived_step0_s"),
+        "continuous",
+        "preemptive",
+        "preemptive",
+    )
+    add(
+        "paper",
+        "Eq. 9 as printed (= derived), reactive",
+        eq9.get("printed_s"),
+        "printed",
+        "reactive",
+        "reactive",
+    )
+    add(
+        "paper",
+        "Eq. 1 as printed, authors' detector",
+        authors("printed_s"),
+        "printed",
+        "preemptive",
+        "preemptive",
+    )
+    add(
+        "paper",
+        "Eq. 1 derived, authors' detector",
+        authors("derived_step1_s"),
+        "derived",
+        "preemptive",
+        "preemptive",
+    )
+    add(
+        "out_of_sample",
+        "Eq. 1 derived, authors' rates, reactive MTS/MTF",
+        transfer,
+        "derived",
+        "preemptive",
+        "preemptive",
+    )
+    add(
+        "out_of_sample",
+        "Eq. 1 derived, our detector (reactive attempts)",
+        ours.get("derived_step1_s"),
+        "derived",
+        "ours",
+        "preemptive",
+    )
+    add(
+        "out_of_sample",
+        "Eq. 1 as printed, our detector",
+        ours.get("printed_s"),
+        "printed",
+        "ours",
+        "preemptive",
+    )
+    add(
+        "out_of_sample",
+        "Eq. 1 continuous, our detector",
+        ours.get("derived_step0_s"),
+        "continuous",
+        "ours",
+        "preemptive",
+    )
+    structure = rep.get("structure")
+    if isinstance(structure, Mapping):
+        add("out_of_sample", "replay of our detector, real episodes",
+            {"value": structure.get("expected_s"), "ci_s": structure.get("ci_s")}, "replay",
+            "ours", "preemptive")  # fmt: skip
+    return out  # fmt: skip
 
 
 def make(detect: Mapping[str, Any], out: Path, style: Style) -> dict[str, Path]:
-    """Draw the dot-and-interval chart of every prediction against its measurement."""
-    gs = groups(detect)
-    rows = sum(len(g.entries) for g in gs) + len(gs)
-    fig, ax = style.figure(figsize=(8.6, 0.34 * rows + 1.6))
-    y = 0.0
-    ticks: list[float] = []
-    labels: list[str] = []
-    for g in gs:
-        top = y
-        ax.text(
-            0.0,
-            y,
-            g.title,
-            transform=ax.get_yaxis_transform(),
-            ha="left",
-            va="center",
-            fontweight="bold",
-            fontsize=style.font_size - 0.5,
-        )
+    """Draw every prediction's error against its measurement, grouped by provenance."""
+    rows = entries(detect)
+    if not rows:
+        raise FigureInputError("detect JSON: no prediction to compare with a measured makespan")
+    groups = [(key, title) for key, title in GROUPS if any(e.group == key for e in rows)]
+    n_lines = len(rows) + len(groups)
+    fig, ax = style.print_figure("double", 0.19 * n_lines + 1.05)
+    ax.axvspan(-CLAIM_PCT, CLAIM_PCT, color=CLAIM_COLOUR, alpha=0.45, lw=0, zorder=1)
+    ax.axvline(0.0, color="black", lw=0.8, zorder=2)
+    y, ticks, labels = 0.0, [], []
+    for key, title in groups:
+        ticks.append(y)
+        labels.append(title)
         y += 1.0
-        first = y
-        for e in g.entries:
+        for e in (r for r in rows if r.group == key):
+            if e.measured_ci is not None:
+                lo, hi = e.pct(e.measured_ci)
+                ax.plot((lo, hi), (y, y), color="#dddddd", lw=5.0, solid_capstyle="butt",
+                        zorder=0)  # fmt: skip
             colour = style.policy(e.colour)
             if e.ci is not None:
-                ax.plot(e.ci, (y, y), color=colour, lw=1.6, solid_capstyle="butt")
-            filled = e.form in ("measured", "derived", "replay", "bound")
-            ax.plot(
-                e.value,
-                y,
-                marker=MARKERS[e.form],
-                ms=11 if e.form == "replay" else 7,
-                color=colour,
-                mfc=colour if filled else "white",
-                mew=1.4,
-                ls="none",
-                zorder=3,
-            )
-            ci = "" if e.ci is None else f" [{e.ci[0]:.1f}, {e.ci[1]:.1f}]"
+                ax.plot(e.pct(e.ci), (y, y), color=colour, lw=1.2, zorder=3)
+            ax.plot(e.error_pct, y, marker=MARKERS[e.form], ms=8 if e.form == "replay" else 5,
+                    color=colour, mfc="white" if e.form == "printed" else colour, mew=1.1,
+                    ls="none", zorder=4)  # fmt: skip
             ticks.append(y)
-            labels.append(f"{e.label}: {e.value:.1f} s{ci}")
+            labels.append(f"{e.label}: {e.value:.1f} s ({_signed(e.error_pct)} %)")
             y += 1.0
-        if g.measured is not None:
-            lo, hi = g.measured * (1 - CLAIM_PCT / 100), g.measured * (1 + CLAIM_PCT / 100)
-            ax.fill_betweenx(
-                (first - 0.5, y - 0.5),
-                lo,
-                hi,
-                color=style.policy(g.colour),
-                alpha=0.15,
-                lw=0,
-                zorder=1,
-            )
-            ax.plot(
-                (g.measured, g.measured),
-                (top + 0.5, y - 0.5),
-                color=style.policy(g.colour),
-                lw=0.8,
-                ls=":",
-                zorder=2,
-            )
     ax.set_yticks(ticks, labels)
+    for tick, label in zip(ax.get_yticklabels(), labels, strict=True):
+        if label in dict(GROUPS).values():
+            tick.set_fontweight("bold")
     ax.set_ylim(y - 0.4, -0.6)
-    ax.set_xlabel("expected makespan per episode (s)")
+    ax.set_xlabel("prediction's error against the measured mean makespan (%)")
     ax.grid(axis="y", visible=False)
+    n = int(((detect["model_vs_experiment"].get("bootstrap") or {}).get("confidence", 0.95)) * 100)
     handles = [
-        Line2D(
-            [],
-            [],
-            marker=MARKERS[f],
-            ls="none",
-            color="#555555",
-            mfc="#555555" if f in ("measured", "derived", "replay", "bound") else "white",
-            ms=11 if f == "replay" else 7,
-            label=FORM_LABELS[f],
-        )
+        Line2D([], [], marker=MARKERS[f], ls="none", color="#555555",
+               mfc="white" if f == "printed" else "#555555", ms=8 if f == "replay" else 5,
+               label=FORM_LABELS[f])
         for f in MARKERS
+    ]  # fmt: skip
+    handles += [
+        Patch(color=CLAIM_COLOUR, alpha=0.45, label=f"paper: ≤ {CLAIM_PCT:g} % error"),
+        Patch(color="#dddddd", label=f"measured mean's {n} % CI"),
+        Line2D([], [], color="#555555", lw=1.2, label=f"prediction's {n} % CI"),
     ]
-    handles.append(Patch(color="#555555", alpha=0.2, label=f"measured ± {CLAIM_PCT:g} % (paper)"))
-    conf = float((detect["model_vs_experiment"].get("bootstrap") or {}).get("confidence", 0.95))
-    handles.append(
-        Line2D([], [], color="#555555", lw=1.6, label=f"{100 * conf:.0f} % bootstrap interval")
-    )
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
-    ax.set_title("Predicted against measured makespans")
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, frameon=False)
     return save_figure(fig, out, style)
 
 
@@ -256,6 +265,4 @@ def draw(
 ) -> dict[str, Path]:
     """`preempt figure fig_model_vs_experiment --input detect=metrics/detect.json`."""
     del name, params
-    if "detect" not in inputs:
-        raise FigureInputError("fig_model_vs_experiment needs --input detect=metrics/detect.json")
     return make(read_json(inputs["detect"], "the detect metrics"), Path(out), style)
