@@ -41,8 +41,8 @@ SWITCH_MARGIN = 0.1
 
 RULE_TEXT = (
     "immediate: the first output crosses the threshold; fluctuating: the leading class "
-    f"changed >= {FLUCTUATING_SWITCHES} times before the decision; monotone: decided later "
-    "with <= 1 change; undecided: never crossed (a class leads until the other reaches "
+    f"changed ≥ {FLUCTUATING_SWITCHES} times before the decision; monotone: decided later "
+    "with ≤ 1 change; undecided: never crossed (a class leads until the other reaches "
     f"{0.5 + SWITCH_MARGIN:g})"
 )
 

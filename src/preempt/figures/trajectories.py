@@ -47,8 +47,8 @@ from preempt.figures.style import FigureInputError, Style, require_inputs, save_
 
 #: (key, label, decisions source, decisions set / store experiment)
 SETS = (
-    ("ours_reactive", "our detector,\nreactive (held out)", "ours", "reactive"),
-    ("ours_preemptive", "our detector,\npreemptive attempts", "ours", "preemptive"),
+    ("ours_reactive", "ours, reactive\n(held out)", "ours", "reactive"),
+    ("ours_preemptive", "ours, preemptive\nattempts", "ours", "preemptive"),
     ("recorded", "authors' recorded,\npreemptive", "authors", "preemptive"),
 )
 KIND_COLOURS = {
@@ -167,7 +167,7 @@ def _shares(ax: Any, sets: Mapping[str, list[Attempt]], labels: Mapping[str, str
                     color="white" if dark else "black", linespacing=0.9,
                 )  # fmt: skip
             left += k / n
-    ax.set_yticks(range(len(sets)), [f"{labels[k]} (n = {len(v)})" for k, v in sets.items()])
+    ax.set_yticks(range(len(sets)), [f"{labels[k]}, n = {len(v)}" for k, v in sets.items()])
     ax.set_ylim(len(sets) - 0.5, -0.5)
     ax.set_xlim(0, 1)
     ax.set_xlabel("share of the set's attempts")
@@ -195,7 +195,7 @@ def make(
         ax.remove()
     top = fig.add_subplot(grid[0, :])
     _shares(top, sets, labels)
-    top.set_title("Trajectory kinds per detector and attempts", loc="left")
+    top.set_title("Trajectory kinds per detector and attempt set", loc="left")
     handles = [
         Patch(
             facecolor=KIND_COLOURS[k], edgecolor="#555555", label=k,
@@ -220,7 +220,7 @@ def make(
             ax.plot(a.decision_time_s, decided, "*", color=colours[key], ms=6)
         for value in sorted(set(thresholds.values())):
             ax.axhline(value, color="black", ls=":", lw=0.8)
-        ax.set_title(f"{kind}: median decision time", loc="left")
+        ax.set_title(kind, loc="left")
         ax.set_xlabel("time in attempt (s)")
         ax.set_ylim(0, 1.03)
         if ax.get_legend_handles_labels()[0]:
@@ -228,7 +228,8 @@ def make(
         else:
             ax.text(0.5, 0.5, f"no {kind} attempt", ha="center", transform=ax.transAxes)
     bottom[0].set_ylabel("P(the class decided)")
-    rule = "Rule, " + ";\n".join(RULE_TEXT.split("; "))
+    rule = "Rule: " + ";\n".join(RULE_TEXT.split("; "))
+    rule += ".\nBelow: per kind and set, the attempt of median decision time (star: decision)"
     fig.suptitle(rule, x=0.01, ha="left", fontsize=style.small_font)
     return save_figure(fig, out, style)
 
