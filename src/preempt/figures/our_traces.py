@@ -234,7 +234,7 @@ def make(name: str, tr: Trace, threshold: float, out: Path, style: Style) -> dic
     fig.legend(handles=handles, loc="outside lower center", ncol=2, frameon=False)
     truth = "success" if tr.success else "failure"
     if tr.cell not in CELLS[name][1]:
-        title += f": none at this model, a {truth} instead"
+        title += f"\n(none at this model: a {truth} instead)"
     rule = f"\n({tr.rule})" if tr.rule else ""
     axes[0].set_title(
         f"{title}\nreactive attempt {tr.attempt_id}: {truth}, {CELL_NAMES[tr.cell]}{rule}",
