@@ -41,33 +41,7 @@ def _skip_without_gl(err: Exception) -> None:
 # --- Fig. 1 -----------------------------------------------------------------------------
 
 
-def test_sequence_layout_labels_a_to_f(
-    tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
-) -> None:
-    rng = np.random.default_rng(0)
-    frames = {state: rng.random((48, 64, 3)) for _, state, _ in sequence.PANELS}
-    texts = sequence.captions(sequence.sim_config(_params()))
-    assert [p[0] for p in sequence.PANELS] == list("ABCDEF")
-    assert "0.8 mm" in texts[2] and "3 mm" in texts[5] and "6 twists" in texts[5]
-    png = _same_twice(lambda out: sequence.layout(frames, texts, out, style), tmp_path)
-    readable_png(png)
-
-
-def test_sequence_renders_from_the_simulator(
-    tmp_path: Path, style: Style, readable_png: Callable[[Path], None]
-) -> None:
-    try:
-        frames = sequence.render_frames(_params(), width=96, height=72)
-    except RenderUnavailableError as err:
-        _skip_without_gl(err)
-    assert set(frames) == {state for _, state, _ in sequence.PANELS}
-    assert all(f.shape == (72, 96, 3) for f in frames.values())
-    # the bearing moved between the states (each render is ~2 s of physics, so the
-    # byte-for-byte check of the render is the stage's: a second `dvc repro` is a no-op)
-    assert not np.array_equal(frames["seated"], frames["approach"])
-    assert not np.array_equal(frames["contact"], frames["approach"])
-    texts = sequence.captions(sequence.sim_config(_params()))
-    readable_png(sequence.layout(frames, texts, tmp_path / "f", style)["png"])
+# Fig. 1's tests: tests/figures/test_figures_renders.py
 
 
 # --- Fig. 4A ----------------------------------------------------------------------------

@@ -14,12 +14,9 @@ Inputs: none (params `sim`, `seed`). Needs MUJOCO_GL=egl (or osmesa).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; before MuJoCo is imported
 
 import mujoco
 import numpy as np
@@ -29,9 +26,9 @@ from preempt import config
 from preempt.bt.robot import Pose
 from preempt.figures.detector_traces import CHANNEL_COLOURS
 from preempt.figures.sequence import sim_config
+from preempt.figures.sim_view import offscreen, project
 from preempt.figures.style import Style, save_figure
 from preempt.sim.attempt import wait
-from preempt.sim.render import RenderUnavailableError
 from preempt.sim.robot import SimRobot
 
 __all__ = ["AXIS_COLOURS", "draw", "project", "render_setup"]
@@ -45,35 +42,6 @@ AXIS_LENGTH_M = 0.045
 AXIS_COLOURS = CHANNEL_COLOURS
 
 
-def project(points: np.ndarray, cameras: Any, width: int, height: int) -> np.ndarray:
-    """Pixel coordinates (N, 2) (column, row from the top) of world points (N, 3).
-
-    `cameras` are the two `mjvGLCamera` eyes of the scene MuJoCo rendered
-    (`renderer.scene.camera`): a mono render uses their mean, a perspective frustum at
-    `pos` looking along `forward` with `up`, whose horizontal extent follows the
-    image's aspect ratio (`frustum_width` 0). The eyes sit apart by the model's
-    interpupillary distance, so one eye alone is off by a few centimetres.
-    """
-    camera = cameras[0]
-    pos = np.mean([np.asarray(c.pos, dtype=float) for c in cameras], axis=0)
-    forward = np.mean([np.asarray(c.forward, dtype=float) for c in cameras], axis=0)
-    up = np.mean([np.asarray(c.up, dtype=float) for c in cameras], axis=0)
-    right = np.cross(forward, up)
-    d = np.atleast_2d(points) - pos
-    depth = d @ forward
-    if (depth <= 0).any():
-        raise ValueError("a point lies behind the camera")
-    near = float(camera.frustum_near)
-    top, bottom = float(camera.frustum_top), float(camera.frustum_bottom)
-    half_w = (top - bottom) / 2 * width / height
-    centre = float(camera.frustum_center)
-    x = (d @ right) * near / depth
-    y = (d @ up) * near / depth
-    col = (x - (centre - half_w)) / (2 * half_w) * width
-    row = (top - y) / (top - bottom) * height
-    return np.column_stack([col, row])
-
-
 def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.ndarray]]:
     """The render (H, W, 3) and the pixel positions of the labelled parts and F/T axes."""
     cfg = sim_config(params)
@@ -82,13 +50,7 @@ def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.nd
     sk = cfg.skill
     robot.move_to(Pose(0.0, 0.0, sk.approach_height), speed=sk.approach_speed)
     wait(robot, cfg.sensor.sample_period_s, 10.0)
-    try:
-        renderer = mujoco.Renderer(robot.model, height=HEIGHT, width=WIDTH)
-    except Exception as err:  # the GL backends raise assorted types
-        raise RenderUnavailableError(
-            f"MuJoCo offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}:"
-            f" {err}. Fix: MUJOCO_GL=egl (libEGL) or osmesa, set before MuJoCo is imported."
-        ) from err
+    renderer = offscreen(robot.model, WIDTH, HEIGHT)
     try:
         cam = mujoco.MjvCamera()
         cam.type = mujoco.mjtCamera.mjCAMERA_FREE
@@ -124,17 +86,16 @@ def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.nd
 def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, style: Style) -> Any:
     """The labelled figure (matplotlib Figure) for a render and its part positions."""
     # a white rim keeps arrows and letters visible on the dark housing and the light floor
-    rim = patheffects.withStroke(linewidth=3.5, foreground="white")
+    rim = patheffects.withStroke(linewidth=2.5, foreground="white")
     g = cfg.geometry
-    fig, ax = style.figure(figsize=(6.6, 7.0))
+    fig, ax = style.print_figure("single", 4.6)
     ax.imshow(image, interpolation="antialiased")
     ax.set_axis_off()
     box = {"boxstyle": "round,pad=0.3", "facecolor": "white", "edgecolor": "0.3", "alpha": 0.95}
     arrow = {"arrowstyle": "->", "color": "black", "lw": 1.0}
     labels = {
         "ft": (
-            "F/T sensor frame (site 'ft'),\n"
-            f"{g.sensor_to_tip * 1000:g} mm above the bearing's face",
+            f"F/T sensor frame,\n{g.sensor_to_tip * 1000:g} mm above\nthe bearing's face",
             (0.02, 0.16),
         ),
         "finger": ("gripper (fingers)", (0.70, 0.52)),
@@ -151,7 +112,7 @@ def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, styl
             text,
             xy=tuple(pixels[key]),
             xytext=(fx * w, fy * h),
-            fontsize=style.font_size - 1,
+            fontsize=style.small_font,
             bbox=box,
             arrowprops=arrow,
             va="center",
@@ -170,19 +131,19 @@ def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, styl
             *(tip + (tip - origin) * 0.18),
             axis,
             color=AXIS_COLOURS[k],
-            fontsize=style.font_size + 1,
+            fontsize=style.large_font,
             fontweight="bold",
             ha="center",
             va="center",
             path_effects=[rim],
         )
     ax.set_title(
-        "Simulated cell: compliant x/y/z/rz drive (for the UR5),\n"
-        "gripper and F/T sensor (forces F_x..F_z, torques T_x..T_z in this frame)",
+        "MuJoCo simulation rendering, not a photograph: a compliant\n"
+        "x/y/z/rz drive stands in for the UR5; forces $F_x$..$F_z$ and\n"
+        "torques $T_x$..$T_z$ are measured in the F/T frame drawn",
         loc="left",
-        fontsize=style.font_size,
+        fontsize=style.small_font,
     )
-    fig.tight_layout()
     return fig
 
 
