@@ -11,7 +11,7 @@ read, so that a figure imports (and its stage depends on) its own drawing code o
 
 Example:
   preempt figure fig6_sweep --out paper_figures/fig6_sweep --params params.yaml \\
-      --input sweep=metrics/makespan_sweep.csv
+      --input sweep=metrics/makespan_sweep.csv --input stats=metrics/experiment_stats.json
 """
 
 from __future__ import annotations
