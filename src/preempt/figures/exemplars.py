@@ -20,4 +20,3 @@ def median_row(group: pd.DataFrame, key: str, tiebreak: str) -> pd.Series:
         raise FigureInputError(f"no row to pick an exemplar from (median {key})")
     ordered = group.sort_values([key, tiebreak], kind="stable")
     return ordered.iloc[(len(ordered) - 1) // 2]
-
