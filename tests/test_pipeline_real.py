@@ -84,6 +84,7 @@ def test_every_figure_exists_and_is_not_blank(repro: Path) -> None:
         "fig_adoption_decision",
         "fig_sim_calibration",
         "fig_sim_closed_loop",
+        "fig_trajectories",
     } <= names, names
     for png in pngs:
         assert png.exists(), png
