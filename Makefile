@@ -33,16 +33,12 @@ $(STAMP): pyproject.toml constraints.txt
 repro: $(STAMP)
 	$(BIN)/dvc repro
 
-# The paper's path without the ablation, zoo and simulator branches (DVC has no stage
-# groups: `dvc repro -s` runs exactly these stages, in this order, each only if changed).
-# report reads those branches' committed metrics. Figures of the branches are left out.
-# `make repro-paper REPRO_FLAGS=--dry`; in an experiment: dvc exp run -s $$(make -s paper-stages)
-PAPER_STAGES := fetch preprocess experiment_stats train detect makespan report \
-	fig1_sequence fig2a_mdp_reactive fig2b_mdp_preemptive fig2c_timeline fig2d_timing_confusion \
-	fig3a_mjp_reactive fig3b_mjp_preemptive fig4a_setup fig4b_network fig4c_behavior_tree \
-	fig5a_unclassified fig5b_true_negative fig5c_false_positive fig5abc_detector_traces \
-	fig5d_makespan_histogram fig6_sweep fig_training_curves fig_model_vs_experiment \
-	fig_adoption_decision
+# The paper's path without the ablation, zoo and simulator branches: fetch ... detect,
+# makespan, report (reading those branches' committed metrics) and the figures that need no
+# branch, computed from dvc.yaml's graph by preempt.paper_path. DVC has no stage groups:
+# `dvc repro -s` runs exactly these stages, in this order, each only if changed.
+# `make repro-paper REPRO_FLAGS=--dry`; as an experiment: dvc exp run -s $$(make -s paper-stages)
+PAPER_STAGES = $(shell $(BIN)/python -m preempt.paper_path)
 REPRO_FLAGS ?=
 
 repro-paper: $(STAMP)

@@ -1,6 +1,6 @@
 """Cheap experiments: the paper's path runs without the ablation, zoo and simulator branches.
 
-`make repro-paper` runs `dvc repro -s` over the Makefile's PAPER_STAGES; `dvc exp run -S
+`make repro-paper` runs `dvc repro -s` over `preempt.paper_path.stages()`; `dvc exp run -S
 train=ci detect` runs only the stages upstream of detect. Both are checked on DVC's own
 graph and by a real dry run in a fresh copy (a fresh clone has no data: DVC's `--dry`
 hashes missing dependencies and fails unless `-f` is given, DVC issue 9818).
@@ -11,39 +11,27 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
-import networkx as nx
 import pytest
-from dvc.repo import Repo
 from pipeline_copy import copy_project, run_dvc
 
+from preempt import paper_path
 from preempt.paths import PROJECT_ROOT
 
-#: the expensive branches the paper's path leaves out (zoo_train@* by prefix)
-BRANCHES = ("ablation", "zoo", "zoo_train@", "sim_calibration", "collect", "sim_closed_loop")
-#: reads the branches' committed metrics, so it is on the path although they are upstream
-READS_BRANCHES = {"report"}
-
-
-def _is_branch(name: str) -> bool:
-    return any(name == b or (b.endswith("@") and name.startswith(b)) for b in BRANCHES)
-
-
-def _paper_stages() -> list[str]:
-    out = subprocess.run(
-        ["make", "-s", "paper-stages"], cwd=PROJECT_ROOT, capture_output=True, text=True, check=True
-    ).stdout
-    return out.split()
+CORE = ["fetch", "preprocess", "experiment_stats", "train", "detect", "makespan", "report"]
 
 
 @pytest.fixture(scope="module")
 def upstream() -> dict[str, set[str]]:
-    """Each stage of dvc.yaml -> the stages it depends on, transitively (DVC's graph)."""
-    graph = Repo(str(PROJECT_ROOT)).index.graph  # edges point from a stage to its deps
-    return {
-        s.addressing: {d.addressing for d in nx.descendants(graph, s)}
-        for s in graph.nodes
-        if not s.addressing.endswith(".dvc")
-    }
+    return paper_path.upstream()
+
+
+@pytest.fixture(scope="module")
+def listed() -> list[str]:
+    """What `make paper-stages` prints (what `make repro-paper` runs)."""
+    out = subprocess.run(
+        ["make", "-s", "paper-stages"], cwd=PROJECT_ROOT, capture_output=True, text=True, check=True
+    ).stdout
+    return out.split()
 
 
 @pytest.fixture(scope="module")
@@ -55,29 +43,45 @@ def _ran(output: str) -> list[str]:
     return [line.split("'")[1] for line in output.splitlines() if line.startswith("Running stage")]
 
 
-def test_paper_stages_are_the_stages_without_a_branch_upstream(
-    upstream: dict[str, set[str]],
+def test_paper_path_is_every_stage_without_a_branch_upstream(
+    upstream: dict[str, set[str]], listed: list[str]
 ) -> None:
-    listed = _paper_stages()
-    assert len(listed) == len(set(listed)) and set(listed) <= set(upstream)
-    without_branch = {
-        name
-        for name, ups in upstream.items()
-        if not _is_branch(name) and not any(_is_branch(u) for u in ups)
-    }
-    assert set(listed) - READS_BRANCHES == without_branch, (
-        "Makefile PAPER_STAGES must list every stage that needs no ablation/zoo/simulator output"
-    )
+    assert listed == paper_path.stages()
+    assert [s for s in listed if s in CORE] == CORE
+    assert not [s for s in listed if paper_path.is_branch(s)]
+    assert {"ablation", "zoo", "zoo_train@gru", "collect", "sim_closed_loop"} <= set(upstream)
+    for name in set(listed) - paper_path.READS_BRANCHES:
+        assert not [u for u in upstream[name] if paper_path.is_branch(u)], name
+    figures = {s for s in upstream if s.startswith("fig")}
+    left_out = figures - set(listed)
+    assert left_out and all(any(paper_path.is_branch(u) for u in upstream[s]) for s in left_out)
     for i, name in enumerate(listed):  # `dvc repro -s` runs them in the order given
         assert not upstream[name] & set(listed[i + 1 :]), f"{name} listed before its inputs"
 
 
+def test_stages_orders_inputs_first_on_a_small_graph(tmp_path: Path) -> None:
+    (tmp_path / "dvc.yaml").write_text(
+        "stages:\n"
+        "  fig_b:\n    cmd: cp b.txt fb.txt\n    deps: [b.txt]\n    outs: [fb.txt]\n"
+        "  b:\n    cmd: cp a.txt b.txt\n    deps: [a.txt]\n    outs: [b.txt]\n"
+        "  a:\n    cmd: echo a > a.txt\n    outs: [a.txt]\n"
+        "  zoo:\n    cmd: cp a.txt z.txt\n    deps: [a.txt]\n    outs: [z.txt]\n"
+        "  fig_z:\n    cmd: cp z.txt fz.txt\n    deps: [z.txt]\n    outs: [fz.txt]\n"
+        "  report:\n    cmd: cat b.txt z.txt > r.txt\n    deps: [b.txt, z.txt]\n"
+        "    outs: [r.txt]\n"
+    )
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    run_dvc(tmp_path, "init", "-q")
+    assert paper_path.stages(tmp_path) == ["a", "b", "fig_b", "report"]
+
+
+@pytest.mark.slow  # 30-85 s here: DVC parses dvc.yaml and dvc.lock once per -s target
 def test_dry_repro_of_the_paper_path_runs_no_branch(fresh: Path) -> None:
-    done = run_dvc(fresh, "repro", "--dry", "-f", "-s", *_paper_stages(), timeout=300)
+    done = run_dvc(fresh, "repro", "--dry", "-f", "-s", *paper_path.stages(fresh), timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
     ran = _ran(done.stdout)
-    assert ran == _paper_stages()
-    assert not [name for name in ran if _is_branch(name)]
+    assert ran == paper_path.stages(fresh)
+    assert not [name for name in ran if paper_path.is_branch(name)]
 
 
 def test_dry_exp_run_to_detect_runs_only_its_upstream(fresh: Path) -> None:
