@@ -391,6 +391,77 @@ stages:
         - metrics/zoo_train/${item}.json:
             cache: false
 
+  # K-fold cross-fitting (docs/crossfit.md): fold models without their fold, the
+  # out-of-fold traces of every training attempt, calibration fitted and scored on them.
+  # zoo.crossfit.budget is the CI-sized training for now (~3 min); {} = the zoo's own.
+  crossfit:
+    foreach: [paper_fcn]
+    do:
+      cmd: preempt crossfit ${item} --store ${dataset.store} --params params.yaml
+        --out models_crossfit/${item} --traces metrics/crossfit/${item}_oof.npz
+        --metrics metrics/crossfit/${item}.json --work-dir checkpoints/crossfit/${item}
+        --no-progress
+      deps:
+        - ${dataset.store}
+        - conf/model/${item}.yaml
+        - src/preempt/__init__.py
+        - src/preempt/columns.py
+        - src/preempt/config.py
+        - src/preempt/errors.py
+        - src/preempt/io.py
+        - src/preempt/numfmt.py
+        - src/preempt/paths.py
+        - src/preempt/schema.py
+        - src/preempt/stages/__init__.py
+        - src/preempt/stages/crossfit.py
+        - src/preempt/analysis/__init__.py
+        - src/preempt/analysis/calibration.py
+        - src/preempt/analysis/downstream.py
+        - src/preempt/analysis/measured.py
+        - src/preempt/analysis/oof.py
+        - src/preempt/analysis/select.py
+        - src/preempt/training/__init__.py
+        - src/preempt/training/crossfit.py
+        - src/preempt/training/data.py
+        - src/preempt/training/fit.py
+        - src/preempt/training/module.py
+        - src/preempt/training/zoo_params.py
+        - src/preempt/models
+        - src/preempt/data/__init__.py
+        - src/preempt/data/episodes.py
+        - src/preempt/data/store.py
+        - src/preempt/detect/__init__.py
+        - src/preempt/detect/confusion.py
+        - src/preempt/detect/offline.py
+        - src/preempt/detect/rule.py
+        - src/preempt/detect/scorer.py
+        - src/preempt/makespan/__init__.py
+        - src/preempt/makespan/formulas.py
+        - src/preempt/makespan/measured.py
+        - src/preempt/makespan/params.py
+      params:
+        - zoo.models
+        - zoo.from_train_stage
+        - zoo.budgets   # whole: paper_fcn has none (its training is params train)
+        - zoo.crossfit
+        - train
+        - data.window
+        - data.sample_period_s
+        - detect.threshold
+        - detect.inclusive
+        - detect.window
+        - detect.start
+        - detect.start_offset_samples
+        - stats.time_source
+        - seed
+      outs:
+        - models_crossfit/${item}
+        - metrics/crossfit/${item}_oof.npz
+        - checkpoints/crossfit/${item}:
+            persist: true
+        - metrics/crossfit/${item}.json:
+            cache: false
+
   zoo:
     cmd: preempt zoo --store ${dataset.store} --params params.yaml --train-model models
       --zoo-dir models_zoo --experiment-stats metrics/experiment_stats.json
@@ -1432,6 +1503,31 @@ stages:
       - paper_figures/fig_threshold.png:
           cache: false
       - paper_figures/fig_threshold.pdf:
+          cache: false
+
+  fig_calibration:
+    cmd: preempt figure fig_calibration --out paper_figures/fig_calibration --params params.yaml
+      --input crossfit=metrics/crossfit/paper_fcn.json
+    deps:
+      - metrics/crossfit/paper_fcn.json
+      - src/preempt/__init__.py
+      - src/preempt/config.py
+      - src/preempt/errors.py
+      - src/preempt/figures/__init__.py
+      - src/preempt/figures/calibration.py
+      - src/preempt/figures/registry.py
+      - src/preempt/figures/style.py
+      - src/preempt/io.py
+      - src/preempt/paths.py
+      - src/preempt/schema.py
+      - src/preempt/stages/__init__.py
+      - src/preempt/stages/figure.py
+    params:
+      - figures
+    outs:
+      - paper_figures/fig_calibration.png:
+          cache: false
+      - paper_figures/fig_calibration.pdf:
           cache: false
 
   fig_model_vs_experiment:

@@ -105,6 +105,7 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
                 "detect": "metrics/detect.json",
             },
         ),
+        "fig_calibration": Figure("calibration", {"crossfit": "metrics/crossfit/paper_fcn.json"}),
         "fig_model_vs_experiment": Figure("model_vs_experiment", {"detect": "metrics/detect.json"}),
         "fig_eq1_erratum": Figure(
             "erratum", {"sweep": "metrics/makespan_sweep.csv"}, width="single"
