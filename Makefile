@@ -73,5 +73,13 @@ check: lint
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks
 
+# The notebooks in JupyterLab, on the project's venv kernel; it prints the URL to open
+# (`make notebook NOTEBOOK_FLAGS=--no-browser` where there is no browser). Jupyter refuses
+# root without --allow-root; containers often run as root.
+.PHONY: notebook
+NOTEBOOK_FLAGS ?=
+notebook: $(STAMP)
+	$(BIN)/jupyter lab $(if $(filter 0,$(shell id -u)),--allow-root) $(NOTEBOOK_FLAGS) notebooks/
+
 clean-venv:
 	rm -rf $(VENV)
