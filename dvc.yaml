@@ -817,6 +817,7 @@ stages:
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/sim/states.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
     params:
@@ -1081,6 +1082,7 @@ stages:
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/sim/states.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
     params:

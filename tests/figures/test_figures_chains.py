@@ -108,14 +108,26 @@ def test_mdp_2b_offers_abort_or_continue_at_a_negative_classification() -> None:
 
 def test_numbers_have_one_format_per_quantity() -> None:
     values = chains.chain_values(MAKESPAN)
-    labels = [e.label for e in chains.drawn_edges(mc.reactive_chain(), "mdp", values)]
-    assert labels == ["p_S = 0.400", "p_F = 0.600", "+MTS = 30.0 s", "+MTF = 70.0 s"]
+    edges = chains.drawn_edges(mc.reactive_chain(), "mdp", values)
+    assert [e.label for e in edges] == [
+        "p_S = 0.400",
+        "p_F = 0.600",
+        "+MTS = 30.0 s",
+        "+MTF = 70.0 s",
+    ]
+    # drawn without subscripts (they would print under 7 pt)
+    assert [e.math for e in edges] == [
+        "P(S) = 0.400",
+        "P(F) = 0.600",
+        "+MTS = 30.0 s",
+        "+MTF = 70.0 s",
+    ]
 
 
 def test_2a_says_the_paper_swaps_p_s_and_p_f() -> None:
     note = chains.note_for("fig2a_mdp_reactive", {"p_S": 0.498, "p_F": 0.502})
-    assert "$p_S$ = 0.498, $p_F$ = 0.502" in note  # the data
-    assert "$p_S$ = 0.502, $p_F$ = 0.498" in note and "swapped" in note  # the print
+    assert "P(S) = 0.498, P(F) = 0.502" in note  # the data
+    assert "swapped: P(S) = 0.502, P(F) = 0.498" in note  # the print
 
 
 def test_bad_makespan_json_is_named() -> None:

@@ -23,15 +23,10 @@ from preempt.paths import PROJECT_ROOT
 #: so a figure that comes to pass must leave this set.
 NOT_YET_AT_PRINT_SIZE = frozenset(
     {
-        "fig1_sequence",
-        "fig4b_network",
-        "fig4c_behavior_tree",
         "fig5a_unclassified",
         "fig5b_true_negative",
         "fig5c_false_positive",
         "fig_trajectories",  # needs models/ (not yet in this checkout)
-        "fig_training_curves",
-        "fig_threshold",
     }
 )
 

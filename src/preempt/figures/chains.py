@@ -30,6 +30,7 @@ shown as a result.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,7 +101,7 @@ class DotEdge:
     dst: str
     kind: str  # an EdgeKind value, or "dwell" for a self-loop
     label: str  # plain text, e.g. "p_TP = 0.300"
-    math: str  # matplotlib mathtext of the same label
+    math: str  # the drawn text of the same label (`printed`)
     chain_edge: bool  # an edge of the chain Eq. 1 solves
     action: Action = ""  # Fig. 2B's choice at a negative classification
 
@@ -110,11 +111,10 @@ class DotEdge:
         return self.action != "continue"
 
 
-def _sym(name: str) -> str:
-    """mathtext of a chain symbol: p_TP -> $p_{TP}$, MTS -> $\\mathrm{MTS}$."""
-    if name.startswith("p_"):
-        return f"p_{{{name[2:]}}}"
-    return rf"\mathrm{{{name}}}"
+def printed(text: str) -> str:
+    """The drawn form of a label: p_TP -> P(TP) (no subscripts: they would print under
+    7 pt), the rest as the chain's plain text (MTS, 1/MTS, ...)."""
+    return re.sub(r"\bp_([A-Za-z]+)", r"P(\1)", text)
 
 
 def _number(v: float, seconds: bool) -> str:
@@ -123,19 +123,15 @@ def _number(v: float, seconds: bool) -> str:
 
 
 def _value_text(expr: Any, values: Mapping[str, float], seconds: bool = False) -> tuple[str, str]:
-    """(plain, mathtext) of a probability or time: the symbol, and its value when known."""
+    """(plain, drawn) text of a probability or time: the symbol, and its value when known."""
     e = sp.sympify(expr)
     if e.is_number:
-        v = float(e)
-        return f"{v:g}", f"${v:g}$"
+        return f"{float(e):g}", f"{float(e):g}"
     symbols = sorted(e.free_symbols, key=lambda s: s.name)
     plain = str(e)
-    math_ = sp.latex(e, symbol_names={s: _sym(s.name) for s in symbols})
     if all(s.name in values for s in symbols):
-        shown = _number(float(e.subs({s: values[s.name] for s in symbols})), seconds)
-        shown_math = shown.replace(" s", r"\,\mathrm{s}")
-        return f"{plain} = {shown}", f"${math_} = {shown_math}$"
-    return plain, f"${math_}$"
+        plain += " = " + _number(float(e.subs({s: values[s.name] for s in symbols})), seconds)
+    return plain, printed(plain)
 
 
 def _is_zero(v: Any) -> bool:
@@ -148,10 +144,10 @@ def _dwell_symbol(spec: ChainSpec, state: str) -> sp.Expr:
 
 
 def _cost_text(spec: ChainSpec, state: str, values: Mapping[str, float], action: Action) -> tuple:
-    """(plain, mathtext) of the time cost that ends an attempt in `state` (MDP view)."""
-    plain, math_ = _value_text(_dwell_symbol(spec, state), values, seconds=True)
+    """(plain, drawn) text of the time cost that ends an attempt in `state` (MDP view)."""
+    plain, shown = _value_text(_dwell_symbol(spec, state), values, seconds=True)
     prefix = f"{action}: " if action else ""
-    return f"{prefix}+{plain}", f"{prefix}$+${math_}"
+    return f"{prefix}+{plain}", f"{prefix}+{shown}"
 
 
 def drawn_edges(
@@ -185,7 +181,7 @@ def drawn_edges(
             if not _is_zero(dwell):
                 plain, math_ = _value_text(1 - sp.Integer(1) / dwell, values)
                 if " = " in plain:  # the loop shows its number; the legend says 1 - 1/dwell
-                    math_ = f"${plain.split(' = ')[1]}$"
+                    math_ = plain.split(" = ")[1]
                 out.append(DotEdge(s.name, s.name, "dwell", plain, math_, False))
     return out
 
@@ -232,7 +228,7 @@ def chain_dot(
     # the reactive chain's four states fit a column top-down; the preemptive fans out, and
     # its MJP stay loops with their labels need room between the states of one rank
     rankdir = "TB" if spec.name == "reactive" else "LR"
-    nodesep = 0.12 if (rankdir, view) == ("LR", "mdp") else 0.2
+    nodesep = {("LR", "mdp"): 0.12, ("LR", "mjp"): 0.2}.get((rankdir, view), 0.35)
     lines = [
         f"digraph {graph.quote(spec.name + ' ' + view)} {{",
         f"  graph [rankdir={rankdir}, nodesep={nodesep:g}, ranksep=0.22, margin=0];",
@@ -376,9 +372,9 @@ def note_for(name: str, values: Mapping[str, float]) -> str:
     policy, view, _ = FIGURES[name]
     if policy == "reactive" and "p_S" in values:
         return (
-            f"Data: $p_S$ = {values['p_S']:.3f}, $p_F$ = {values['p_F']:.3f}. The paper prints\n"
-            f"$p_S$ = {paper.printed('reactive_p_success'):.3f}, "
-            f"$p_F$ = {paper.printed('reactive_p_fail'):.3f}: the two swapped (decision 0021)."
+            f"Data: P(S) = {values['p_S']:.3f}, P(F) = {values['p_F']:.3f}. The paper\n"
+            f"prints them swapped: P(S) = {paper.printed('reactive_p_success'):.3f}, "
+            f"P(F) = {paper.printed('reactive_p_fail'):.3f}\n(decision 0021)."
         )
     if policy == "preemptive" and view == "mdp":
         return (

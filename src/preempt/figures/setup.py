@@ -139,8 +139,8 @@ def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, styl
         )
     ax.set_title(
         "MuJoCo simulation rendering, not a photograph: a compliant\n"
-        "x/y/z/rz drive stands in for the UR5; forces $F_x$..$F_z$ and\n"
-        "torques $T_x$..$T_z$ are measured in the F/T frame drawn",
+        "x/y/z/rz drive stands in for the UR5; forces Fx, Fy, Fz and\n"
+        "torques Tx, Ty, Tz are measured in the F/T frame drawn",
         loc="left",
         fontsize=style.small_font,
     )
