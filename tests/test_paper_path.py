@@ -87,10 +87,9 @@ def test_dry_repro_of_the_paper_path_runs_no_branch(fresh: Path) -> None:
 def test_dry_exp_run_to_detect_runs_only_its_upstream(fresh: Path) -> None:
     done = run_dvc(fresh, "exp", "run", "--dry", "-f", "-S", "train=ci", "detect", timeout=300)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert sorted(_ran(done.stdout)) == sorted(
-        ["fetch", "preprocess", "experiment_stats", "train", "detect"]
-    )
+    ran = _ran(done.stdout)
+    assert sorted(ran) == sorted(CORE[:5]), done.stdout + done.stderr
     status = subprocess.run(
         ["git", "status", "--porcelain"], cwd=fresh, capture_output=True, text=True, check=True
     )
-    assert status.stdout == ""  # a dry experiment leaves the workspace as it was
+    assert status.stdout == "", status.stdout  # a dry experiment leaves the workspace as it was

@@ -1,4 +1,4 @@
-"""The paper's path: the DVC stages that need no ablation, zoo or simulator output.
+"""The paper's path: the DVC stages that need no ablation, zoo, cross-fit or simulator output.
 
 DVC has no stage groups. `make repro-paper` runs `dvc repro -s` over this list, which runs
 exactly these stages, in this order, each only if it changed: fetch, preprocess,
@@ -22,15 +22,17 @@ from dvc.stage import PipelineStage
 
 from preempt.paths import PROJECT_ROOT
 
-#: the expensive branches the paper's path leaves out (and every `zoo_train@<model>`)
+#: the expensive branches the paper's path leaves out, and the foreach stages that train
+#: models beyond the paper's (`zoo_train@<model>`, `crossfit@<model>`)
 BRANCHES = frozenset({"ablation", "zoo", "sim_calibration", "collect", "sim_closed_loop"})
+BRANCH_PREFIXES = ("zoo_train@", "crossfit@")
 #: on the path although branches are upstream: it reads their committed metrics
 READS_BRANCHES = frozenset({"report"})
 
 
 def is_branch(stage: str) -> bool:
     """Whether `stage` is one of the expensive branches."""
-    return stage in BRANCHES or stage.startswith("zoo_train@")
+    return stage in BRANCHES or stage.startswith(BRANCH_PREFIXES)
 
 
 def upstream(root: Path = PROJECT_ROOT) -> dict[str, set[str]]:
