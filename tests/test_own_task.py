@@ -24,9 +24,10 @@ from preempt.analysis.threshold import (
     traces_from_table,
 )
 from preempt.cli import main
-from preempt.makespan.breakeven import TaskPoint, axis_break_even, saving_grid
+from preempt.makespan.breakeven import AXES, TaskPoint, axis_break_even, saving_grid
 from preempt.makespan.params import MakespanInputError
 from preempt.makespan.rates import UserRates
+from preempt.paths import PROJECT_ROOT
 
 TASK = ["--mts", "20", "--mtf", "45", "--mtn", "8"]
 RATES = ["--p-success", "0.6", "--catch-rate", "0.85", "--false-abort-rate", "0.10"]
@@ -104,6 +105,79 @@ def test_break_even_roots_are_zeros_of_the_saving() -> None:
     never = axis_break_even(bad, "false_abort_rate")
     assert never.pays_on == [] and never.verdict().startswith("never pays")
     assert never.saving_now_s < 0
+
+
+def _check_undecided_axis(point: TaskPoint, result: dict) -> None:
+    """The undecided axis passes through the point, keeps its shares' ratio, stays feasible."""
+    r = point.rates
+    assert result["value"] == pytest.approx(
+        r.p_success * r.undecided_success_rate + (1 - r.p_success) * r.undecided_failure_rate
+    )
+    at_point = point.arrays("undecided_rate", result["value"])
+    assert at_point["undecided_success"] == pytest.approx(r.undecided_success_rate)
+    assert at_point["undecided_failure"] == pytest.approx(r.undecided_failure_rate)
+    assert "p_S u_S + p_F u_F" in result["meaning"]
+    low, high = result["range"]
+    assert low == 0.0 and result["value"] <= high
+    values = np.linspace(low, high, 101)
+    kw = point.arrays("undecided_rate", values)
+    np.testing.assert_allclose(
+        kw["undecided_success"] * r.undecided_failure_rate,
+        kw["undecided_failure"] * r.undecided_success_rate,
+    )
+    slack_s = 1 - r.false_abort_rate - kw["undecided_success"]
+    slack_f = 1 - r.catch_rate - kw["undecided_failure"]
+    assert min(slack_s.min(), slack_f.min()) == pytest.approx(0.0, abs=1e-12)  # ends at a limit
+    assert (slack_s >= -1e-12).all() and (slack_f >= -1e-12).all()
+    # an undecided attempt runs to its end like a positive one: the saving is flat here
+    saved = saving_grid(**kw)
+    assert saved == pytest.approx(np.full_like(values, result["saving_now_s"]))
+
+
+def test_break_even_at_the_committed_operating_point(capsys) -> None:
+    stats = json.loads((PROJECT_ROOT / "metrics/experiment_stats.json").read_text())["reactive"]
+    op = json.loads((PROJECT_ROOT / "metrics/detect_operating_point.json").read_text())
+    rates = UserRates(
+        stats["p_success"],
+        catch_rate=op["neg_given_failure"],
+        false_abort_rate=op["neg_given_success"],
+        undecided_success_rate=1 - op["neg_given_success"] - op["pos_given_success"],
+        undecided_failure_rate=1 - op["neg_given_failure"] - op["pos_given_failure"],
+    )
+    assert rates.undecided_success_rate > 5 * rates.undecided_failure_rate > 0
+    point = TaskPoint(rates, stats["mts_s"], stats["mtf_s"], op["mtn_s"])
+    flags = [
+        *("--p-success", repr(rates.p_success), "--catch-rate", repr(rates.catch_rate)),
+        *("--false-abort-rate", repr(rates.false_abort_rate)),
+        *("--undecided-success-rate", repr(rates.undecided_success_rate)),
+        *("--undecided-failure-rate", repr(rates.undecided_failure_rate)),
+        *("--mts", repr(point.mts_s), "--mtf", repr(point.mtf_s), "--mtn", repr(point.mtn_s)),
+    ]
+    pre = _json(["makespan", "preemptive", *flags], capsys)
+    be = _json(["makespan", "breakeven", *flags], capsys)
+    assert list(be["axes"]) == list(AXES)
+    for axis, result in be["axes"].items():
+        assert result["saving_now_s"] == pytest.approx(pre["saved_s"]), axis
+        assert result["range"][0] <= result["value"] <= result["range"][1], axis
+    _check_undecided_axis(point, be["axes"]["undecided_rate"])
+
+
+@pytest.mark.parametrize(
+    "shares", [(0.5, 0.01), (0.0, 0.12), (0.3, 0.0)], ids=["successes", "failures", "one"]
+)
+def test_undecided_axis_with_shares_far_apart(shares: tuple[float, float]) -> None:
+    point = TaskPoint(UserRates(0.6, 0.85, 0.05, *shares), 20, 45, 8)
+    result = axis_break_even(point, "undecided_rate").as_dict()
+    _check_undecided_axis(point, result)
+    assert result["verdict"].startswith("pays over the whole range")
+
+
+def test_undecided_axis_without_undecided_attempts_moves_both_shares_equally() -> None:
+    point = TaskPoint(UserRates.symmetric(0.6, 0.85, 0.10, 0.0), 20, 45, 8)
+    result = axis_break_even(point, "undecided_rate")
+    assert (result.value, result.low, result.high) == pytest.approx((0.0, 0.0, 0.15))
+    kw = point.arrays("undecided_rate", 0.15)
+    assert kw["undecided_success"] == kw["undecided_failure"] == pytest.approx(0.15)
 
 
 def test_scores_choice_reproduces_its_cross_validation() -> None:

@@ -60,7 +60,10 @@ def draw(point: TaskPoint, out: Path, step_s: float, style: Style | None = None)
     here = (r.false_abort_rate, r.catch_rate)
     saved = saving_grid(**kw, step_s=step_s)
     _panel(ax, false_abort, catch, saved, style, "false-abort rate, P(Neg | success)", here)
-    ax.set_title(f"at MTN {point.mtn_s:g} s, undecided {point.value('undecided_rate'):g}")
+    ax.set_title(
+        f"at MTN {point.mtn_s:g} s, undecided {r.undecided_success_rate:g} of successes, "
+        f"{r.undecided_failure_rate:g} of failures"
+    )
     kw = point.arrays("catch_rate", catch[:, None])
     kw["mtn_s"] = mtn[None, :]
     saved = saving_grid(**kw, step_s=step_s)

@@ -2,12 +2,23 @@
 
 At a task point (success rate, MTS, MTF, the classifier's rates of `preempt.makespan.rates`
 and its mean decision time MTN) each axis a user controls is varied alone, the others
-held: the catch rate, the false-abort rate, the undecided share (of successes and
-failures alike), the decision time MTN, and the task's own success rate. Along each axis
-the saving (reactive minus preemptive makespan, both in the derived discrete-time form:
-the number the calculator says to use) is evaluated on a fine grid; its sign changes are
-refined by Brent's method to the break-even values, and the intervals where the saving is
-positive are where preemption pays.
+held: the catch rate, the false-abort rate, the undecided share, the decision time MTN,
+and the task's own success rate. Along each axis the saving (reactive minus preemptive
+makespan, both in the derived discrete-time form: the number the calculator says to use)
+is evaluated on a fine grid; its sign changes are refined by Brent's method to the
+break-even values, and the intervals where the saving is positive are where preemption
+pays.
+
+The undecided axis is the share of ALL attempts left unclassified, p_S u_S + p_F u_F
+(u_S, u_F: the undecided shares of successes and of failures). It moves both shares by
+one common factor, so their ratio stays the user's and the axis passes through the
+user's point (setting both to one value would leave a point with different shares off
+the axis, and could push catch + u_F above 1). Its range ends where either outcome's
+shares reach 1 (false_abort + u_S or catch + u_F). At a point with nothing undecided the
+two shares move together, equal (then the axis value is that common share). In the
+derived model an undecided attempt costs what a positive one does (it runs to its end), so
+with the catch and false-abort rates held the saving is the same all along this axis: the
+undecided share matters only through the room it leaves those two rates (their ranges).
 
 `saving_grid` evaluates the same saving over arrays (broadcast), for the region figure.
 
@@ -34,7 +45,10 @@ from preempt.makespan.rates import UserRates
 AXES: dict[str, str] = {
     "catch_rate": "share of failures aborted, P(Neg | failure)",
     "false_abort_rate": "share of successes aborted, P(Neg | success)",
-    "undecided_rate": "share of attempts left unclassified (successes and failures alike)",
+    "undecided_rate": (
+        "share of all attempts left unclassified, p_S u_S + p_F u_F; the undecided shares "
+        "of successes u_S and of failures u_F move by one common factor, their ratio held"
+    ),
     "mtn_s": "mean time to a negative classification, s",
     "p_success": "the task's success rate per attempt",
 }
@@ -58,9 +72,33 @@ class TaskPoint:
         for name in ("mts_s", "mtf_s", "mtn_s"):
             check_time(name, getattr(self, name))
 
+    def undecided_per_unit(self) -> tuple[float, float]:
+        """(u_S, u_F) per unit of the undecided axis: the user's shares over their overall
+        share, so the axis keeps their ratio; equal shares when nothing is undecided."""
+        r = self.rates
+        overall = self.value("undecided_rate")
+        if overall <= 0.0:
+            return 1.0, 1.0
+        return r.undecided_success_rate / overall, r.undecided_failure_rate / overall
+
+    def meaning(self, axis: str) -> str:
+        """What `axis` is, in words; for the undecided axis with this point's ratio."""
+        if axis != "undecided_rate":
+            return AXES[axis]
+        on_success, on_failure = self.undecided_per_unit()
+        return (
+            f"{AXES[axis]}: at axis value v, u_S = {on_success:.4g} v and u_F = "
+            f"{on_failure:.4g} v (now u_S {self.rates.undecided_success_rate:.4g}, "
+            f"u_F {self.rates.undecided_failure_rate:.4g})"
+        )
+
     def value(self, axis: str) -> float:
         if axis == "undecided_rate":
-            return max(self.rates.undecided_success_rate, self.rates.undecided_failure_rate)
+            r = self.rates
+            return (
+                r.p_success * r.undecided_success_rate
+                + (1.0 - r.p_success) * r.undecided_failure_rate
+            )
         if axis == "mtn_s":
             return self.mtn_s
         return float(getattr(self.rates, axis))
@@ -73,7 +111,14 @@ class TaskPoint:
         if axis == "false_abort_rate":
             return 0.0, 1.0 - r.undecided_success_rate
         if axis == "undecided_rate":
-            return 0.0, 1.0 - max(r.catch_rate, r.false_abort_rate)
+            limits = [
+                (1.0 - negative) / per_unit
+                for negative, per_unit in zip(
+                    (r.false_abort_rate, r.catch_rate), self.undecided_per_unit(), strict=True
+                )
+                if per_unit > 0.0
+            ]
+            return 0.0, min(limits)
         if axis == "mtn_s":
             return 0.0, max(self.mts_s, self.mtf_s)
         if axis == "p_success":
@@ -95,7 +140,8 @@ class TaskPoint:
         }
         v = np.asarray(values, dtype=np.float64)
         if axis == "undecided_rate":
-            kw["undecided_success"] = kw["undecided_failure"] = v
+            on_success, on_failure = self.undecided_per_unit()
+            kw["undecided_success"], kw["undecided_failure"] = on_success * v, on_failure * v
         else:
             self.axis_range(axis)  # refuses an unknown axis
             kw[axis] = v
@@ -205,7 +251,7 @@ def axis_break_even(
             roots.append(float(brentq(saving, x[i], x[i + 1], xtol=1e-12)))
     return AxisResult(
         axis=axis,
-        meaning=AXES[axis],
+        meaning=point.meaning(axis),
         value=point.value(axis),
         low=float(lo),
         high=float(hi),

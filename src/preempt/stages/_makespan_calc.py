@@ -219,6 +219,7 @@ def _breakeven(args: argparse.Namespace) -> None:
     for r in results:
         roots = ", ".join(f"{v:.4g}" for v in r.break_even) or "none in range"
         lines.append(f"  {r.axis} (now {r.value:.4g}): break-even {roots}; {r.verdict()}")
+        lines.append(f"    (the axis: {r.meaning})")
     if args.plot is not None:
         out["plot"] = str(breakeven_figure.draw(point, args.plot, args.step_s))
         lines.append(f"region plotted: {out['plot']}")

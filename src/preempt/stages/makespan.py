@@ -227,7 +227,8 @@ def _add_breakeven(sub: Any) -> None:
         "breakeven",
         "how good must the classifier be before preemption pays?",
         "Varies each quality you control alone (catch rate, false-abort rate, undecided "
-        "share, decision time MTN, and the task's success rate), the others held at your "
+        "share of all attempts with the successes' and failures' shares scaled together, "
+        "decision time MTN, and the task's success rate), the others held at your "
         "point, and prints where the saving (derived makespans) changes sign and where "
         "preemption pays. --plot FILE.png draws the region.",
         "--p-success 0.6 --catch-rate 0.85 --false-abort-rate 0.10 --mts 20 --mtf 45 "
