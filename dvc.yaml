@@ -719,7 +719,8 @@ stages:
       --input detect=metrics/detect.json --input zoo=metrics/zoo.json
       --input sim_calibration=metrics/sim/calibration.json
       --input sim_closed_loop=metrics/sim/closed_loop.json
-      --input makespan=metrics/makespan.json --params params.yaml
+      --input makespan=metrics/makespan.json
+      --input crossfit=metrics/crossfit/paper_fcn.json --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json --headline paper_figures/headline.json
     deps:
@@ -731,6 +732,7 @@ stages:
       - metrics/zoo.json
       - metrics/sim/calibration.json
       - metrics/sim/closed_loop.json
+      - metrics/crossfit/paper_fcn.json
       - src/preempt/__init__.py
       - src/preempt/config.py
       - src/preempt/errors.py
@@ -768,6 +770,8 @@ stages:
       - ablation.stream.max_epochs
       - ablation.windows.max_epochs
       - sim.lateral_sd
+      # the cross-fit section: whether its fold models are CI-sized stand-ins
+      - zoo.crossfit.budget
     # the project's one metrics file: the paper's headline numbers (preempt.report.rows.HEADLINE),
     # so that `dvc metrics show` and `dvc exp show` fit in a terminal; every other number is
     # an output (metrics.json: every row; results.md: the table)

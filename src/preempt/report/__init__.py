@@ -5,7 +5,7 @@ Computation modules return numbers; this package turns them into the rows of
 each with `fragment(metrics, params) -> Fragment`, where `metrics` maps an input key (the
 `KEY` of the report stage's `--input KEY=PATH`) to that file's parsed JSON. `SECTIONS`
 lists the modules in the order of the table (experiment statistics, makespan, train,
-ablation, detect, zoo, sim calibration, sim closed loop); add a stage's module there.
+ablation, detect, zoo, crossfit, sim calibration, sim closed loop); add a stage's module there.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from types import ModuleType
 
 from preempt.report import (
     ablation,
+    crossfit,
     detect,
     experiment_stats,
     makespan,
@@ -31,6 +32,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     ablation,
     detect,
     zoo,
+    crossfit,
     sim_calibration,
     sim_closed_loop,
 )
