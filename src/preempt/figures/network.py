@@ -147,9 +147,7 @@ def make(model_params: Mapping[str, Any], out_stem: str | Path, style: Style) ->
             linespacing=1.1,
         )
         shape = " × ".join(str(s) for s in layer.shape)
-        ax.text(
-            x + 0.42, 0.30, shape, ha="center", va="center", fontsize=small, family="monospace"
-        )
+        ax.text(x + 0.42, 0.30, shape, ha="center", va="center", fontsize=small, family="monospace")
         ax.text(
             x + 0.42,
             0.13,
