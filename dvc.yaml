@@ -196,7 +196,7 @@ stages:
       - conf/model/paper_fcn.yaml
       - conf/model/khanna_fcn.yaml
       - conf/train/paper.yaml
-      - conf/hydra
+      - conf/hydra/launcher/joblib_local.yaml
     params:
       - ablation
       - detect.threshold

@@ -17,9 +17,7 @@ from pathlib import Path
 from preempt.paths import PROJECT_ROOT
 
 #: stages known to be stale on main, each with the reason and the fix; empty is the goal.
-#: ablation: its 9 paper-size Hydra jobs were not re-run after the restructure of issue 13
-#: (about an hour here); `dvc repro ablation`, commit dvc.lock, and empty this set.
-KNOWN_STALE = {"ablation"}
+KNOWN_STALE: set[str] = set()
 
 
 def stale_stages(status: dict) -> list[str]:
