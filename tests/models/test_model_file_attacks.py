@@ -463,7 +463,8 @@ def test_figure_exits_with_one_line(
     model = tmp_path / "model.npz"
     np.savez(model, **with_header(rocket_arrays, lambda h: "[1, 2]"))
     decisions = tmp_path / "decisions.csv"
-    row = {"attempt_id": 0, "success": True, "code": 0, "duration_s": 8.0, "decision_index": -1}
+    row = {"attempt_id": 0, "success": True, "code": 0, "duration_s": 8.0}
+    row |= {"decision_index": -1, "decision_time_s": float("nan")}  # unclassified
     pd.DataFrame([{**row, "source": "ours", "set": "reactive"}]).to_csv(decisions, index=False)
     argv = ["figure", "fig5a_unclassified", "--out", str(tmp_path / "fig"), "--params"]
     argv += [str(PARAMS), "--input", f"store={store_dir}", "--input", f"model={model}"]
