@@ -21,14 +21,7 @@ from preempt.paths import PROJECT_ROOT
 
 #: Figures not yet redrawn at print size (issue 15): shrink as they land. Strict xfail,
 #: so a figure that comes to pass must leave this set.
-NOT_YET_AT_PRINT_SIZE = frozenset(
-    {
-        "fig5a_unclassified",
-        "fig5b_true_negative",
-        "fig5c_false_positive",
-        "fig_trajectories",  # needs models/ (not yet in this checkout)
-    }
-)
+NOT_YET_AT_PRINT_SIZE: frozenset[str] = frozenset()
 
 
 def _cases() -> list:

@@ -211,8 +211,9 @@ def make(
             if a is None:
                 continue
             final = 1 if a.code == NEG else 0
+            upto = a.decision_index + 1  # the trajectory is what leads to the decision
             ax.step(
-                a.time_s, a.probs[:, final], where="post", color=colours[key],
+                a.time_s[:upto], a.probs[:upto, final], where="post", color=colours[key],
                 ls=LINE_STYLES[key], lw=1.0,
                 label=f"{SHORT[key]} {a.attempt_id}: {'Neg' if a.code == NEG else 'Pos'}",
             )  # fmt: skip
@@ -229,7 +230,9 @@ def make(
             ax.text(0.5, 0.5, f"no {kind} attempt", ha="center", transform=ax.transAxes)
     bottom[0].set_ylabel("P(the class decided)")
     rule = "Rule: " + ";\n".join(RULE_TEXT.split("; "))
-    rule += ".\nBelow: per kind and set, the attempt of median decision time (star: decision)"
+    rule += (
+        ".\nBelow: per kind and set, the attempt of median decision time, up to its decision (star)"
+    )
     fig.suptitle(rule, x=0.01, ha="left", fontsize=style.small_font)
     return save_figure(fig, out, style)
 
