@@ -337,7 +337,6 @@ figures:
     success: '#009E73'
     failure: '#D55E00'
     preempted: '#56B4E9'
-  timeline_min_attempts: 3
   histogram_bin_s: 20
 dataset:
   name: real

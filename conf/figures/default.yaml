@@ -21,7 +21,5 @@ outcomes:
   success: "#009E73"
   failure: "#D55E00"
   preempted: "#56B4E9"
-# Fig. 2C: sample episodes with at least this many attempts, closest to the median makespan.
-timeline_min_attempts: 3
 # Fig. 5D: histogram bin width (s).
 histogram_bin_s: 20

@@ -127,7 +127,6 @@ class Style:
     palette: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_PALETTE))
     edges: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_EDGES))
     outcomes: Mapping[str, str] = field(default_factory=lambda: dict(DEFAULT_OUTCOMES))
-    timeline_min_attempts: int = 3
     histogram_bin_s: float = 20.0
 
     def __post_init__(self) -> None:
@@ -156,7 +155,6 @@ class Style:
             palette={**DEFAULT_PALETTE, **dict(f["palette"])},
             edges={**DEFAULT_EDGES, **dict(f["edges"])},
             outcomes={**DEFAULT_OUTCOMES, **dict(f["outcomes"])},
-            timeline_min_attempts=int(f["timeline_min_attempts"]),
             histogram_bin_s=float(f["histogram_bin_s"]),
         )
 
