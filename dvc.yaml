@@ -555,6 +555,7 @@ stages:
       - src/preempt/sim/robot.py
       - src/preempt/sim/scene.py
       - src/preempt/sim/sensor.py
+      - src/preempt/sim/states.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/sim_calibration.py
     params:

@@ -10,7 +10,6 @@ on import); on a machine without EGL it raises `RenderUnavailableError` naming t
 from __future__ import annotations
 
 import logging
-import math
 import os
 from pathlib import Path
 
@@ -19,16 +18,13 @@ import mujoco
 import numpy as np
 
 from preempt import io
-from preempt.bt.robot import MotionState, Pose
-from preempt.sim.attempt import run_scripted_attempt, wait
 from preempt.sim.config import SimConfig
 from preempt.sim.robot import SimRobot
+from preempt.sim.states import STATES, scripted_states
 
 __all__ = ["STATES", "RenderUnavailableError", "render_states"]
 
 log = logging.getLogger(__name__)
-
-STATES = ("setup", "approach", "contact", "twist", "seated", "failed")
 
 
 class RenderUnavailableError(RuntimeError):
@@ -68,44 +64,10 @@ def render_states(
     robot.model.geom_rgba[robot.model.geom_bodyid == plate, 3] = plate_alpha
     renderer = _renderer(robot.model, width, height)
     frames: dict[str, np.ndarray] = {}
-    sk, tick = cfg.skill, cfg.sensor.sample_period_s
-
-    def snap(name: str, camera: str = "close") -> None:
-        renderer.update_scene(robot.data, camera=camera)
-        frames[name] = renderer.render().copy()
-
     try:
-        snap("setup", camera="side")
-        robot.move_to(Pose(0.0, 0.0, sk.approach_height), speed=sk.approach_speed)
-        wait(robot, tick, 10.0)
-        snap("approach")
-
-        robot.reset(seed, hole_offset=captured_offset)
-        robot.move_to(Pose(0.0, 0.0, sk.approach_height), speed=sk.approach_speed)
-        wait(robot, tick, 10.0)
-        here = robot.pose()
-        robot.move_to(
-            here.translated(dz=-sk.overshoot - here.z),
-            speed=sk.descend_speed,
-            stop_force=sk.contact_force,
-        )
-        wait(robot, tick, 30.0)
-        snap("contact")
-        robot.twist(math.radians(sk.twist_deg), speed=sk.twist_speed)
-        robot.advance(math.radians(sk.twist_deg) / sk.twist_speed / 2)
-        snap("twist")
-        if robot.motion_state() is MotionState.MOVING:
-            wait(robot, tick, 10.0)
-        result = run_scripted_attempt(robot, sk, tick)
-        if not result.success:
-            log.warning("render: the captured offset %s did not seat", captured_offset)
-        snap("seated")
-
-        robot.reset(seed, hole_offset=failed_offset)
-        result = run_scripted_attempt(robot, sk, tick)
-        if result.success:
-            log.warning("render: the failed offset %s seated", failed_offset)
-        snap("failed")
+        for state, camera in scripted_states(robot, cfg, seed, captured_offset, failed_offset):
+            renderer.update_scene(robot.data, camera=camera)
+            frames[state] = renderer.render().copy()
     finally:
         renderer.close()
 

@@ -4,9 +4,8 @@ Why a generator: a figure needs the same few states every time (a seeded scripte
 a captured offset for contact, twist and seated, a failed one beyond the chamfer), but
 each figure renders them its own way. `scripted_states` drives the robot and yields the
 name of each state (and the scene camera that shows it best) when the robot is in it;
-the caller renders, then the run goes on. Not imported by any pipeline stage's code
-but the figures' (`preempt.figures.sequence`); `preempt.sim.render.render_states` runs
-the same steps (to be moved onto this generator when `sim/` is next re-run).
+the caller renders, then the run goes on: `preempt.sim.render.render_states` writes
+plain PNGs, `preempt.figures.sequence` draws Fig. 1.
 """
 
 from __future__ import annotations
