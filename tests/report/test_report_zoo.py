@@ -175,3 +175,22 @@ def test_the_policy_rows() -> None:
         "| paper_fcn | stop | — | 0 | 1 | 57.0 | 58.0 | [52.0, 66.0] | 55.0 | [50.0, 61.0] | "
         "-12.0 | [-18.0, -5.0] | 3 | 1 | 2 | 0 | 1 | 1 | 12.5 |"
     )
+
+
+def test_the_findings_say_which_policies_differ_from_the_paper_rule() -> None:
+    markdown = zoo.fragment({"zoo": _with_policies()}, {}).sections[0].markdown
+    assert "Of the 1 other (model, policy) rows, 1 are faster than their model's paper rule" in (
+        markdown
+    )
+    assert "(paper_fcn stop) and 0 slower" in markdown
+    assert "(paper_fcn, stop) against its paper rule: 12.0 s faster [-18.0, -5.0], the " in (
+        markdown
+    )
+    assert "the interval excludes 0" in markdown
+
+
+def test_an_interval_across_zero_is_not_a_ranking() -> None:
+    assert zoo._verdict(3.0, -1.0, 7.0) == (
+        "3.0 s slower [-1.0, 7.0], the interval includes 0: not distinguishable"
+    )
+    assert zoo._verdict(3.0, 1.0, 7.0) == "3.0 s slower [1.0, 7.0], the interval excludes 0"

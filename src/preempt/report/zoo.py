@@ -186,6 +186,47 @@ def _policy_rows(summary: dict[str, Any]) -> list[Row]:
     ]
 
 
+def _verdict(diff: float, lo: float, hi: float) -> str:
+    """`diff` in words: faster or slower, and whether its paired interval excludes 0."""
+    if lo > 0 or hi < 0:
+        real = "the interval excludes 0"
+    else:
+        real = "the interval includes 0: not distinguishable"
+    way = "slower" if diff > 0 else "faster"
+    return f"{abs(diff):.1f} s {way} [{lo:.1f}, {hi:.1f}], {real}"
+
+
+def _findings(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
+    """What the table says about the policies, in sentences computed from it."""
+    against = [r for r in rows if r["rule"] != "paper" and r["vs_paper_eq1_ci_low_s"] is not None]
+    faster = [r for r in against if r["vs_paper_eq1_ci_high_s"] < 0]
+    slower = [r for r in against if r["vs_paper_eq1_ci_low_s"] > 0]
+    lines = []
+    if against:  # metrics written before the intervals have none to compare
+        named = ", ".join(f"{r['model']} {r['rule']}" for r in faster)
+        lines.append(
+            "Δ is each row's Eq. 1 minus the same model's paper rule on the same verification "
+            f"episodes (paired bootstrap). Of the {len(against)} other (model, policy) rows, "
+            f"{len(faster)} are faster than their model's paper rule with an interval below 0"
+            + (f" ({named})" if faster else "")
+            + f" and {len(slower)} slower with an interval above 0."
+        )
+    stop = summary.get("stopping_best")
+    if stop is not None:
+        verdict = _verdict(
+            stop["vs_paper_eq1_s"], stop["vs_paper_eq1_ci_low_s"], stop["vs_paper_eq1_ci_high_s"]
+        )
+        lines.append(
+            f"The stopping policy chosen on training ({stop['model']}, {stop['rule']}) against "
+            f"its paper rule: {verdict}. "
+            "It runs on the models' raw probabilities, while its optimality assumes "
+            "calibrated ones conditioned on the attempt still running; `stop_issue` is the "
+            "issue's one-shot inequality, optimal only for a single abort-or-run-on decision "
+            "(docs/stopping.md)."
+        )
+    return lines
+
+
 def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
     """The per-model table, with the protocol in words."""
     lines = [
@@ -219,6 +260,7 @@ def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
     best = summary["best"]
     if best is not None:
         lines += ["", f"Best by training score: **{best['model']}, {best['rule']} rule**."]
+    lines += [line for finding in _findings(summary, rows) for line in ("", finding)]
     return Section("Model zoo and decision rules (stage zoo)", "\n".join(lines))
 
 
