@@ -194,3 +194,6 @@ def test_an_interval_across_zero_is_not_a_ranking() -> None:
         "3.0 s slower [-1.0, 7.0], the interval includes 0: not distinguishable"
     )
     assert zoo._verdict(3.0, 1.0, 7.0) == "3.0 s slower [1.0, 7.0], the interval excludes 0"
+    assert zoo._verdict(-2.0, None, 1.0) == (
+        "2.0 s faster, no interval (undefined bootstrap replicates)"
+    )

@@ -186,19 +186,23 @@ def _policy_rows(summary: dict[str, Any]) -> list[Row]:
     ]
 
 
-def _verdict(diff: float, lo: float, hi: float) -> str:
+def _verdict(diff: float, lo: float | None, hi: float | None) -> str:
     """`diff` in words: faster or slower, and whether its paired interval excludes 0."""
+    way = "slower" if diff > 0 else "faster"
+    if lo is None or hi is None:
+        return f"{abs(diff):.1f} s {way}, no interval (undefined bootstrap replicates)"
     if lo > 0 or hi < 0:
         real = "the interval excludes 0"
     else:
         real = "the interval includes 0: not distinguishable"
-    way = "slower" if diff > 0 else "faster"
     return f"{abs(diff):.1f} s {way} [{lo:.1f}, {hi:.1f}], {real}"
 
 
 def _findings(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
     """What the table says about the policies, in sentences computed from it."""
-    against = [r for r in rows if r["rule"] != "paper" and r["vs_paper_eq1_ci_low_s"] is not None]
+    ends = ("vs_paper_eq1_ci_low_s", "vs_paper_eq1_ci_high_s")
+    # rows without a finite interval (older metrics, undefined replicates) compare nothing
+    against = [r for r in rows if r["rule"] != "paper" and None not in (r[k] for k in ends)]
     faster = [r for r in against if r["vs_paper_eq1_ci_high_s"] < 0]
     slower = [r for r in against if r["vs_paper_eq1_ci_low_s"] > 0]
     lines = []
@@ -212,7 +216,7 @@ def _findings(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
             + f" and {len(slower)} slower with an interval above 0."
         )
     stop = summary.get("stopping_best")
-    if stop is not None:
+    if stop is not None and stop["vs_paper_eq1_s"] is not None:
         verdict = _verdict(
             stop["vs_paper_eq1_s"], stop["vs_paper_eq1_ci_low_s"], stop["vs_paper_eq1_ci_high_s"]
         )
