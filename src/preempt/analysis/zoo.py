@@ -280,32 +280,45 @@ def evaluate_model(
         "curves": _curves(g_val, val, surface_ver, chosen.surface_s, min(folds, val.n), seed),
     }
     t2 = time.perf_counter()
-    ctx = _policy_context(store, params, val, ver, cv_folds(val.success, min(folds, val.n), seed),
-                          float(rule.threshold))  # fmt: skip
+    fold = cv_folds(val.success, min(folds, val.n), seed)
+    ctx = _policy_context(store, params, val, ver, fold, float(rule.threshold))
     fixed = {
         "paper_rule": (g_ver.code[d_paper, t_paper], g_ver.time_s[d_paper, t_paper]),
         "cv_rule": (g_ver.code[d_cv, t_cv], g_ver.time_s[d_cv, t_cv]),
     }
-    out["policies"], fixed_intervals, out["_draws"] = policies.evaluate(ctx, zoo["policies"], fixed)
-    for key, value in fixed_intervals.items():
-        out[key]["verification_intervals"] = value
+    _add_policies(out, ctx, zoo["policies"], fixed)
     out["wall_s"]["policies"] = time.perf_counter() - t2
     _check_grid(name, surface_ver[d_paper, t_paper], paper_ver["eq1"]["derived_step1_s"])
     assert argmin_cell(chosen.surface_s) == (d_cv, t_cv)
+    _log_rules(name, out, chosen)
+    return out
+
+
+def _add_policies(
+    out: dict[str, Any], ctx: Any, settings: Any, fixed: dict[str, tuple[Any, Any]]
+) -> None:
+    """Every policy of `settings` into `out`; the fixed rules' verification intervals."""
+    out["policies"], fixed_intervals, out["_draws"] = policies.evaluate(ctx, settings, fixed)
+    for key, value in fixed_intervals.items():
+        out[key]["verification_intervals"] = value
+
+
+def _log_rules(name: str, out: dict[str, Any], chosen: Any) -> None:
+    """One log line: the paper rule and the CV rule, on validation and verification."""
+    paper, cv = out["paper_rule"], out["cv_rule"]
     log.info(
         "%s: paper rule val %.1f s / verification %s s; CV rule θ=%.4g δ=%d: CV %s s, "
         "verification %s s (traces %.0f s, selection %.2f s)",
         name,
-        paper_val["eq1"]["derived_step1_s"] or float("nan"),
-        paper_ver["eq1"]["derived_step1_s"],
+        paper["training_validation"]["eq1"]["derived_step1_s"] or float("nan"),
+        paper["verification"]["eq1"]["derived_step1_s"],
         chosen.threshold,
         chosen.start_offset_samples,
         chosen.cv_makespan_s,
-        cv_ver["eq1"]["derived_step1_s"],
-        t_traces,
-        t_select,
+        cv["verification"]["eq1"]["derived_step1_s"],
+        out["wall_s"]["traces"],
+        out["wall_s"]["selection"],
     )
-    return out
 
 
 def verification_ids(store: Any, params: dict[str, Any]) -> np.ndarray:
