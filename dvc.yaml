@@ -546,6 +546,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/io.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
       - src/preempt/sim/attempt.py
@@ -571,7 +572,6 @@ stages:
   # sim.collect; the manifest data/sim/raw/collect.json lists every attempt).
   collect:
     cmd: preempt collect --params params.yaml --out data/sim/raw --summary metrics/sim/collect.json
-      --no-progress
     deps:
       - src/preempt/__init__.py
       - src/preempt/bt/__init__.py
@@ -602,6 +602,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
       - src/preempt/sim/collect.py
@@ -638,7 +639,6 @@ stages:
       --model-dir data/sim/detector --out metrics/sim/closed_loop.json
       --episodes metrics/sim/closed_loop_episodes.csv
       --attempts metrics/sim/closed_loop_attempts.csv --preemptive-raw data/sim/preemptive_raw
-      --no-progress
     deps:
       - data/sim/raw
       - src/preempt/__init__.py
@@ -679,6 +679,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
       - src/preempt/sim/closed_loop.py

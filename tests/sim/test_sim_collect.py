@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import logging
 import math
 from dataclasses import replace
 from pathlib import Path
@@ -11,6 +12,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from omegaconf import OmegaConf
 
 from preempt.bt.fake import ScriptedClassifier
 from preempt.bt.runner import run_attempt
@@ -19,13 +21,21 @@ from preempt.config import load_params
 from preempt.data.contact import ContactRule
 from preempt.data.preprocess import Settings, build_store
 from preempt.data.validate import validate_paths
+from preempt.errors import UserError
 from preempt.figures.sim_closed_loop import make
 from preempt.figures.style import Style
 from preempt.report import sim_closed_loop
-from preempt.sim.collect import load_shards, plan_units, run_units, save_shard, unit_seed
+from preempt.sim.collect import (
+    collection_plan,
+    load_shards,
+    plan_units,
+    run_units,
+    save_shard,
+    unit_seed,
+)
 from preempt.sim.config import SimConfig, SkillConfig
 from preempt.sim.robot import SimRobot
-from preempt.stages.collect import run_shard
+from preempt.stages.collect import plan_text, run_shard, shards_main
 
 CFG = SimConfig()
 #: the pre-tuning speeds: 6-13 s attempts, for tests of the machinery (not of the timing)
@@ -76,6 +86,33 @@ def test_unit_seeds_are_independent_of_order_and_distinct() -> None:
     assert unit_seed(3, "reactive", 5, 1) != unit_seed(4, "reactive", 5, 1)
 
 
+def test_attempts_alone_keeps_the_configured_episodes() -> None:
+    """Issue 16: `--attempts N` overrides only the training attempts, as its help says."""
+    reactive, preemptive = CFG.collect.reactive_episodes, CFG.closed_loop.preemptive_episodes
+    assert reactive > 0 and preemptive > 0
+    assert collection_plan(CFG, attempts=20) == {
+        "training": (20, "reactive", False),
+        "reactive": (reactive, "reactive", True),
+    }
+    plan = collection_plan(CFG, attempts=0, policy="preemptive")
+    assert plan == {"preemptive": (preemptive, "preemptive", True)}
+    assert plan_text(plan) == f"preemptive {preemptive} episodes (preemptive)"
+    assert collection_plan(CFG, attempts=20, episodes=0) == {"training": (20, "reactive", False)}
+
+
+def test_nothing_to_simulate_is_a_user_error(tmp_path: Path, caplog) -> None:
+    argv = ["collect", "--out", str(tmp_path / "x"), "--params", str(_params(tmp_path))]
+    assert main([*argv, "--attempts", "0", "--episodes", "0"]) == 2
+    assert "collect: nothing to simulate" in caplog.text
+    assert not (tmp_path / "x").exists()
+
+
+def test_shard_app_without_its_keys_is_a_user_error() -> None:
+    job = OmegaConf.create(load_params())
+    with pytest.raises(UserError, match=r"give \+shard= \(\+shard=K"):
+        shards_main.__wrapped__(job)
+
+
 @pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_workers_and_shards_give_the_same_attempts(tmp_path: Path) -> None:
     cfg = replace(FAST, lateral_sd=0.0015)
@@ -101,11 +138,18 @@ def test_workers_and_shards_give_the_same_attempts(tmp_path: Path) -> None:
         load_shards([shards[0], shards[0]])
 
 
-def test_collect_stage_layout_manifest_and_real_loader(tmp_path: Path) -> None:
+def test_collect_stage_layout_manifest_and_real_loader(
+    tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
     params = _params(tmp_path, training_attempts=3, reactive_episodes=2)
     out, summary = tmp_path / "raw", tmp_path / "collect.json"
-    argv = ["collect", "--out", str(out), "--params", str(params), "--no-progress"]
+    argv = ["collect", "--out", str(out), "--params", str(params)]
+    caplog.set_level(logging.INFO)
     assert main([*argv, "--summary", str(summary)]) == 0
+    # the plan first, and (stderr not a terminal, as under dvc repro) progress as log lines
+    plan = "training 3 attempts (reactive), reactive 2 episodes (reactive)"
+    assert f"collect plan: {plan}; 1 worker(s), seed 0" in caplog.messages
+    assert any(m.startswith("collect: 5 units in ") for m in caplog.messages)
     manifest = json.loads((out / "collect.json").read_text())
     files = sorted(p.relative_to(out).as_posix() for p in out.rglob("*.csv"))
     assert files == sorted(r["file"] for r in manifest["attempts"])
@@ -151,7 +195,7 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     params["sim"]["closed_loop"].update(
         max_epochs=1, reactive_episodes=2, preemptive_episodes=2, workers=1
     )
-    params["train"]["trainer"]["limit_train_batches"] = 2
+    params["sim"]["closed_loop"]["train"]["trainer"]["limit_train_batches"] = 2
     params_path.write_text(yaml.safe_dump(params))
     raw = tmp_path / "raw"
     argv = ["collect", "--out", str(raw), "--params", str(params_path), "--no-progress"]

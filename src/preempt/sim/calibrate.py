@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 from scipy import optimize, stats
-from tqdm import tqdm
 
 from preempt import io
+from preempt.progress import progress
 from preempt.sim.attempt import run_scripted_attempt
 from preempt.sim.config import SimConfig
 from preempt.sim.robot import SimRobot
@@ -87,11 +87,11 @@ def run_attempts(
     """Run scripted attempts (noise_mm, index, offset_x, offset_y, seed), in order."""
     if workers <= 1:
         _init_worker(cfg)
-        return [_one(t) for t in tqdm(tasks, desc="sim attempts", unit="attempt", leave=False)]
+        return list(progress(map(_one, tasks), len(tasks), "calibration", "attempts", log=log))
     ctx = mp.get_context("fork")  # workers inherit the imports; no re-import of __main__
     with ctx.Pool(workers, initializer=_init_worker, initargs=(cfg,)) as pool:
         it = pool.imap(_one, tasks, chunksize=max(1, len(tasks) // (8 * workers)))
-        return list(tqdm(it, total=len(tasks), desc="sim attempts", unit="attempt", leave=False))
+        return list(progress(it, len(tasks), "calibration", "attempts", log=log))
 
 
 def _r50(offset_mm: np.ndarray, success: np.ndarray) -> float | None:

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing as mp
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
@@ -29,12 +29,12 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pandas as pd
 import torch
-from tqdm import tqdm
 
 from preempt import config, io
 from preempt.bt.robot import Classifier, Decision
 from preempt.bt.runner import run_attempt
 from preempt.columns import FT_COLUMNS
+from preempt.progress import progress as show_progress
 from preempt.sim.config import SimConfig
 from preempt.sim.robot import SimRobot
 
@@ -261,21 +261,25 @@ def run_units(
     """Run `units` (in order of the result; `workers > 1`: a fork pool, same results).
 
     `classifier` builds each process's classifier (None: `NeverDecides`); it is used for
-    every unit, so a reactive unit with a detector records its decisions.
+    every unit, so a reactive unit with a detector records its decisions. `progress`:
+    a bar on a terminal, else a log line at most every 30 s (`preempt.progress`).
     """
-    bar = {
-        "total": len(units),
-        "desc": desc,
-        "unit": "unit",
-        "leave": False,
-        "disable": not progress,
-    }
+
+    def shown(results: Iterable[list[SimAttempt]]) -> list[list[SimAttempt]]:
+        return list(show_progress(results, len(units), desc, _unit_name(units), progress, log))
+
     if workers <= 1 or len(units) <= 1:
         _init_worker(cfg, classifier, base_seed)
-        return [_work(u) for u in tqdm(units, **bar)]
+        return shown(map(_work, units))
     ctx = mp.get_context("fork")  # workers inherit the imports; no re-import of __main__
     with ctx.Pool(workers, initializer=_init_worker, initargs=(cfg, classifier, base_seed)) as pool:
-        return list(tqdm(pool.imap(_work, units, chunksize=1), **bar))
+        return shown(pool.imap(_work, units, chunksize=1))
+
+
+def _unit_name(units: Sequence[Unit]) -> str:
+    """What the progress counts: attempts, episodes, or units when both are mixed."""
+    kinds = {u.episode for u in units}
+    return "units" if len(kinds) > 1 else ("episodes" if kinds == {True} else "attempts")
 
 
 # --- shards (Hydra multirun / cluster jobs) --------------------------------------------
@@ -287,7 +291,7 @@ def collect_shard(
     path: Path,
     workers: int,
     classifier: ClassifierFactory | None = None,
-    progress: bool = False,
+    progress: bool = True,
 ) -> int:
     """Run shard K of N (`shard`: every N-th unit of `plan` from K) into `path`; units run."""
     k, n = shard

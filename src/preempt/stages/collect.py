@@ -44,6 +44,7 @@ from omegaconf import DictConfig, OmegaConf
 from preempt import config, io, schema
 from preempt import log as plog
 from preempt.detect.scorer import load_scorer
+from preempt.errors import UserError
 from preempt.sim import collect
 from preempt.sim.config import SimConfig
 from preempt.sim.detector import DetectorFactory
@@ -87,7 +88,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--summary", type=Path, default=None, help="also write the summary JSON here (metrics)"
     )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress (a bar on a terminal, else a log line every 30 s)",
+    )
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
@@ -141,8 +146,7 @@ def run(args: argparse.Namespace) -> int:
         if not plan and args.merge is None:
             problem = "nothing to simulate: --attempts and --episodes are both 0"
     if problem is not None:
-        log.error("collect: %s", problem)
-        return 2
+        raise UserError(f"collect: {problem}")
     out = None if args.shard is not None else args.out
     io.check_output_files(args.summary, args.shard_out)
     with io.output_dirs(out, force=args.force):  # refused before, not after, the simulation
@@ -171,6 +175,11 @@ def _collect(
     folders = collect.dataset_folders(params)
     factory = _detector(args.model, params)
     progress = not args.no_progress
+    if args.merge is not None:
+        log.info("collect: merging %d shard file(s) into %s", len(args.merge), args.out)
+    else:
+        whole = "plan" if args.shard is None else f"shard {args.shard} of {args.shards} of"
+        log.info("collect %s: %s; %d worker(s), seed %d", whole, plan_text(plan), workers, seed)
     if args.shard is not None:
         shard = (args.shard, args.shards)
         collect.collect_shard(cfg, plan, seed, shard, args.shard_out, workers, factory, progress)
@@ -190,6 +199,14 @@ def _collect(
     return 0
 
 
+def plan_text(plan: dict[str, tuple[int, str, bool]]) -> str:
+    """The plan in words: 'training 250 attempts (reactive), reactive 120 episodes (reactive)'."""
+    return ", ".join(
+        f"{key} {n} {'episodes' if episode else 'attempts'} ({policy})"
+        for key, (n, policy, episode) in plan.items()
+    )
+
+
 # --- the Hydra multirun: one job per shard ---------------------------------------------
 def shard_path(shard_dir: Path, shard: int, shards: int) -> Path:
     """Where shard K of N goes (zero-padded: a glob lists them in order)."""
@@ -205,6 +222,7 @@ def run_shard(params: dict[str, Any], shard: int, shards: int, shard_dir: Path) 
     cfg = SimConfig.from_mapping(params["sim"])
     path = shard_path(shard_dir, shard, shards)
     plan = collect.collection_plan(cfg)
+    log.info("collect shard %d of %d of: %s", shard, shards, plan_text(plan))
     collect.collect_shard(cfg, plan, cfg.collect.seed, (shard, shards), path, cfg.collect.workers)
     return path
 
@@ -216,7 +234,7 @@ def shards_main(cfg: DictConfig) -> None:
     params: dict[str, Any] = OmegaConf.to_container(cfg, resolve=True)  # type: ignore[assignment]
     missing = [key for key in SHARD_KEYS if key not in params]
     if missing:
-        raise SystemExit(f"collect: give +{missing[0]}= (+shard=K +shards=N +shard_dir=DIR)")
+        raise UserError(f"collect: give +{missing[0]}= (+shard=K +shards=N +shard_dir=DIR)")
     shard, shards, shard_dir = (params.pop(key) for key in SHARD_KEYS)
     schema.validate(params, "conf/")
     run_shard(params, int(shard), int(shards), Path(to_absolute_path(str(shard_dir))))
