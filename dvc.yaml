@@ -332,7 +332,7 @@ stages:
   # cross-validated Eq. 1 makespan on the training experiment, both reported once on the
   # reactive verification set; the best detector picked on training only.
   zoo_train:
-    foreach: [khanna_fcn, gru, transformer, minirocket]
+    foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:
       cmd: preempt zoo_train ${item} --store ${dataset.store} --params params.yaml
         --out models_zoo/${item} --metrics metrics/zoo_train/${item}.json --no-progress
@@ -372,9 +372,8 @@ stages:
         - src/preempt/numfmt.py
       params:
         - zoo.models
-        - zoo.from_train_stage
         - zoo.budgets.${item}
-        - train
+        - zoo.train
         - data.window
         - data.sample_period_s
         # the downstream evaluation in the training metrics (preempt.analysis.downstream)
@@ -441,10 +440,9 @@ stages:
         - src/preempt/makespan/params.py
       params:
         - zoo.models
-        - zoo.from_train_stage
-        - zoo.budgets   # whole: paper_fcn has none (its training is params train)
+        - zoo.budgets
         - zoo.crossfit
-        - train
+        - zoo.train
         - data.window
         - data.sample_period_s
         - detect.threshold
@@ -463,13 +461,12 @@ stages:
             cache: false
 
   zoo:
-    cmd: preempt zoo --store ${dataset.store} --params params.yaml --train-model models
-      --zoo-dir models_zoo --experiment-stats metrics/experiment_stats.json
-      --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
+    cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models_zoo
+      --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
       --no-progress
     deps:
       - ${dataset.store}
-      - models
+      - models_zoo/paper_fcn
       - models_zoo/khanna_fcn
       - models_zoo/gru
       - models_zoo/transformer
@@ -516,8 +513,6 @@ stages:
     params:
       - zoo
       - detect
-      - train
-      - model.name
       - data.window
       - data.sample_period_s
       - stats.time_source
@@ -696,9 +691,7 @@ stages:
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
     params:
-      - sim
-      - model
-      - train
+      - sim     # its detector's own model and training: sim.closed_loop.model / .train
       - detect
       - data.window
       - data.contact

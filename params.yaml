@@ -98,6 +98,36 @@ detect:
     replicates: 2000
     confidence: 0.95
 zoo:
+  train:
+    name: paper
+    experiment: training
+    val_fraction: 0.2
+    sampling: stream
+    segment: 8192
+    attempts_per_step: 4
+    batch_size: 256
+    train_stride: null
+    val_stride: null
+    max_attempts: null
+    monitor: val/loss
+    monitor_mode: min
+    early_stopping_patience: null
+    resume: true
+    deterministic: true
+    downstream:
+      validation: true
+      test: true
+    threads: null
+    trainer:
+      max_epochs: 250
+      accelerator: cpu
+      devices: 1
+      strategy: auto
+      precision: 32-true
+      log_every_n_steps: 10
+      check_val_every_n_epoch: 1
+      limit_train_batches: null
+      limit_val_batches: null
   name: default
   models:
   - paper_fcn
@@ -105,8 +135,9 @@ zoo:
   - gru
   - transformer
   - minirocket
-  from_train_stage: paper_fcn
+  reference: paper_fcn
   budgets:
+    paper_fcn: {}
     khanna_fcn:
       train:
         trainer:
@@ -233,6 +264,68 @@ makespan:
     - mtf_s
     - mts_s
 sim:
+  closed_loop:
+    model:
+      name: paper_fcn
+      standardize: false
+      train_stride: 1
+      val_stride: 1
+      net:
+        _target_: preempt.models.fcn.DilatedFCN
+        in_channels: 6
+        window: 350
+        filters:
+        - 16
+        - 16
+        kernels:
+        - 4
+        - 4
+        dilations:
+        - 4
+        - 8
+        pool: 4
+        hidden: 50
+        dropout: 0.5
+      optimizer:
+        _target_: torch.optim.SGD
+        _partial_: true
+        lr: 0.001
+        momentum: 0.125
+    train:
+      name: paper
+      experiment: training
+      val_fraction: 0.2
+      sampling: stream
+      segment: 8192
+      attempts_per_step: 4
+      batch_size: 256
+      train_stride: null
+      val_stride: null
+      max_attempts: null
+      monitor: val/loss
+      monitor_mode: min
+      early_stopping_patience: null
+      resume: true
+      deterministic: true
+      downstream:
+        validation: true
+        test: true
+      threads: null
+      trainer:
+        max_epochs: 250
+        accelerator: cpu
+        devices: 1
+        strategy: auto
+        precision: 32-true
+        log_every_n_steps: 10
+        check_val_every_n_epoch: 1
+        limit_train_batches: null
+        limit_val_batches: null
+    max_epochs: 60
+    reactive_episodes: 120
+    preemptive_episodes: 120
+    workers: 2
+    seed: 1
   name: default
   timestep: 0.001
   lateral_sd: 0.000875
@@ -310,12 +403,6 @@ sim:
     reactive_episodes: 120
     workers: 2
     seed: 0
-  closed_loop:
-    max_epochs: 60
-    reactive_episodes: 120
-    preemptive_episodes: 120
-    workers: 2
-    seed: 1
 figures:
   dpi: 200
   formats:

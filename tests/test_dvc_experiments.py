@@ -107,6 +107,7 @@ SIM_CI = [
     "train=ci",
     "sim.collect.training_attempts=12",
     "sim.collect.reactive_episodes=3",
+    "train@sim.closed_loop.train=ci",
     "sim.closed_loop.max_epochs=1",
     "sim.closed_loop.reactive_episodes=1",
     "sim.closed_loop.preemptive_episodes=3",

@@ -12,9 +12,11 @@ import subprocess
 from pathlib import Path
 
 import pytest
+from dvc.dependency.param import ParamsDependency
+from dvc.repo import Repo
 from pipeline_copy import copy_project, run_dvc
 
-from preempt import paper_path
+from preempt import config, paper_path
 from preempt.paths import PROJECT_ROOT
 
 CORE = ["fetch", "preprocess", "experiment_stats", "train", "detect", "makespan", "report"]
@@ -93,3 +95,41 @@ def test_dry_exp_run_to_detect_runs_only_its_upstream(fresh: Path) -> None:
         ["git", "status", "--porcelain"], cwd=fresh, capture_output=True, text=True, check=True
     )
     assert status.stdout == "", status.stdout  # a dry experiment leaves the workspace as it was
+
+
+def _stages_reading(changed: list[str]) -> set[str]:
+    """Stages of dvc.yaml with a params dependency on one of the changed keys."""
+    hit = set()
+    for stage in Repo(str(PROJECT_ROOT)).index.stages:
+        for dep in stage.deps:
+            if isinstance(dep, ParamsDependency):
+                keys = dep.params or [""]
+                if any(c == k or c.startswith(k + ".") or not k for c in changed for k in keys):
+                    hit.add(stage.name)
+    return hit
+
+
+def _leaves(params: dict, prefix: str = "") -> dict[str, object]:
+    out: dict[str, object] = {}
+    for key, value in params.items():
+        name = f"{prefix}{key}"
+        out.update(_leaves(value, name + ".") if isinstance(value, dict) else {name: value})
+    return out
+
+
+@pytest.mark.parametrize("overrides", [["model=khanna_fcn", "train=ci"], ["model=gru"]])
+def test_a_model_experiment_reruns_no_branch(
+    overrides: list[str], upstream: dict[str, set[str]]
+) -> None:
+    """`dvc exp run -S model=... -S train=ci` re-runs train and what reads its outputs only:
+    the zoo and the simulator have their own model and training (zoo.train,
+    sim.closed_loop.model/.train), so their params do not change."""
+    base, exp = _leaves(config.compose([])), _leaves(config.compose(overrides))
+    changed = sorted(k for k in base.keys() | exp.keys() if base.get(k) != exp.get(k))
+    assert changed and all(k.split(".")[0] in ("model", "train") for k in changed), changed
+    direct = _stages_reading(changed)
+    assert "train" in direct
+    rerun = direct | {s for s, ups in upstream.items() if ups & direct}
+    assert {"detect", "makespan"} <= rerun
+    assert not [s for s in rerun if paper_path.is_branch(s)], sorted(rerun)
+    assert not {"fetch", "preprocess", "experiment_stats"} & rerun

@@ -28,6 +28,7 @@ CI_OVERRIDES = [
     "sim.calibration.attempts=4",
     "sim.collect.training_attempts=8",
     "sim.collect.reactive_episodes=1",
+    "train@sim.closed_loop.train=ci",
     "sim.closed_loop.max_epochs=1",
     "sim.closed_loop.reactive_episodes=2",
     "sim.closed_loop.preemptive_episodes=2",

@@ -1,5 +1,13 @@
 # The MuJoCo bearing cell (preempt.sim). Units: m, rad, s, N, N m, kg.
 # Every key mirrors a field of preempt.sim.config; tests check the two agree.
+# The closed loop's detector has its own model and training (sim.closed_loop.model /
+# .train), composed from conf/model and conf/train: `dvc exp run -S model=...` or
+# `-S train=ci` changes the train stage's predictor, not the simulator's (override with
+# `-S 'model@sim.closed_loop.model=gru'` or `-S 'train@sim.closed_loop.train=ci'`).
+defaults:
+  - /model@closed_loop.model: paper_fcn
+  - /train@closed_loop.train: paper
+  - _self_
 name: default
 timestep: 0.001
 lateral_sd: 0.000875        # the paper's N(0, 0.875 mm) in X and Y

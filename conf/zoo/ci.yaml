@@ -4,6 +4,8 @@ defaults:
   - _self_
 name: ci
 budgets:
+  paper_fcn:
+    train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 2, limit_train_batches: 4}}
   khanna_fcn:
     train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 1, limit_train_batches: 2}}
   gru:

@@ -1,13 +1,20 @@
 # The model zoo (stages zoo_train@NAME, zoo): every model through one protocol, and the
 # decision rule chosen by cross-validated predicted makespan on the training experiment.
+# The zoo's own base training (zoo.train, from conf/train): `dvc exp run -S train=ci`
+# or `-S model=...` changes the train stage's predictor, not the zoo's.
+defaults:
+  - /train@train: paper
+  - _self_
 name: default
-# paper_fcn is the `train` stage's export (models/), not retrained; the others are
-# trained by zoo_train with the budgets below (the four took 7 min in all on the shared
-# 2-core box; CPU budgets, not tuned values).
+# every model is trained by zoo_train@NAME: its conf/model config and zoo.train with the
+# budget below merged over them (CPU budgets, not tuned values; the four rivals took
+# 7 min in all on the shared 2-core box, paper_fcn the paper's 250 epochs as `train`)
 models: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
-from_train_stage: paper_fcn
-# merged over params `model` / `train` for that model (zoo_train and zoo both apply them)
+# the paired reference of every comparison: this model with the paper's rule
+reference: paper_fcn
+# merged over conf/model/NAME and zoo.train for that model (zoo_train and zoo apply them)
 budgets:
+  paper_fcn: {}   # the paper's training, as the train stage's default
   khanna_fcn:
     train: {trainer: {max_epochs: 60}}   # ~4 s per epoch (with validation): 4 min
   gru:

@@ -29,7 +29,7 @@ def _model(values: list[float], period: int = 1) -> dict[str, Any]:
 
 
 CURVES = {
-    "from_train_stage": "paper_fcn",
+    "reference": "paper_fcn",
     "models": {
         "paper_fcn": _model([95.0, 90.0, 80.0, 75.0, 74.0, 90.0]),
         "gru": _model([300.0, 860.0, 150.0, 100.0, 98.0, 103.0], period=25),

@@ -144,11 +144,11 @@ def test_minirocket_cross_fits_and_exports(cf_store: Store, tmp_path: Path) -> N
 def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
     params = config.compose(
         [
-            "train=ci",
+            "train@zoo.train=ci",
             "zoo=ci",
-            "train.threads=1",
-            "train.segment=1024",
-            *ONE_EPOCH,
+            "zoo.train.threads=1",
+            "zoo.train.segment=1024",
+            *(f"zoo.{o}" for o in ONE_EPOCH),
             "zoo.crossfit.max_attempts=12",
             "zoo.crossfit.folds=2",
         ]

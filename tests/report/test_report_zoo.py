@@ -46,7 +46,7 @@ def _metrics() -> dict[str, Any]:
         "verification_eq1_s": 65.0,
     }
     return {
-        "from_train_stage": "paper_fcn",
+        "reference": "paper_fcn",
         "selection": {"validation_attempts": 50, "folds": 5},
         "measured_preemptive_s": 83.4037,
         "best": best,
@@ -102,7 +102,7 @@ def test_the_table_has_one_line_per_model_and_rule() -> None:
 def test_no_rows_without_a_best_or_the_train_stage_model() -> None:
     m = copy.deepcopy(_metrics())
     m["best"] = None
-    m["from_train_stage"] = "khanna_fcn"  # not among the evaluated models
+    m["reference"] = "khanna_fcn"  # not among the evaluated models
     frag = zoo.fragment({"zoo": m}, {})
     assert frag.rows == []
     assert "Best by training score" not in frag.sections[0].markdown

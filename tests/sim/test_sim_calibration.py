@@ -50,8 +50,13 @@ FAST = replace(
 
 
 def test_params_yaml_matches_the_defaults() -> None:
-    # conf/sim/default.yaml mirrors the dataclass defaults: one source of truth each way
-    assert SimConfig.from_mapping(load_params()["sim"]) == CFG
+    # conf/sim/default.yaml mirrors the dataclass defaults: one source of truth each way;
+    # the closed loop's detector is composed from conf/: by default the paper's FCN and
+    # training, the same values as the default train stage's, under their own keys
+    params = load_params()
+    detector = {"model": params["model"], "train": params["train"]}
+    expected = replace(CFG, closed_loop=replace(CFG.closed_loop, **detector))
+    assert SimConfig.from_mapping(params["sim"]) == expected
 
 
 def test_unknown_or_bad_keys_are_named() -> None:

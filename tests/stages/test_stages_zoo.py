@@ -24,14 +24,15 @@ from preempt.report import zoo as report
 
 OVERRIDES = [
     "zoo=ci",
-    "train=ci",
-    "train.max_attempts=null",
-    "train.threads=1",
-    "train.segment=1024",
-    "train.attempts_per_step=2",
-    "train.trainer.limit_train_batches=2",
+    "train@zoo.train=ci",
+    "zoo.train.threads=1",
+    "zoo.train.segment=1024",
+    "zoo.train.attempts_per_step=2",
+    "zoo.train.trainer.limit_train_batches=2",
+    "zoo.budgets.paper_fcn.train.trainer.limit_train_batches=2",
     "zoo.models=[paper_fcn,khanna_fcn,minirocket]",
 ]
+MODELS = ("paper_fcn", "khanna_fcn", "minirocket")
 
 
 @pytest.fixture(scope="module")
@@ -48,10 +49,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     params = config.compose(OVERRIDES)
     (root / "params.yaml").write_text(config.dump_params(params))
     p = ["--params", str(root / "params.yaml"), "--store", str(store_dir), "--no-progress"]
-    assert main(["train", *p, "--out", str(root / "models"), "--work-dir", str(root / "ckpt"),
-                 "--metrics", str(root / "train.json"),
-                 "--live-dir", str(root / "live")]) == 0  # fmt: skip
-    for name in ("khanna_fcn", "minirocket"):
+    for name in MODELS:
         args = ["zoo_train", name, *p, "--out", str(root / "zoo" / name)]
         assert main([*args, "--metrics", str(root / f"{name}.json")]) == 0
     assert (root / "zoo" / "minirocket" / "model.npz").is_file()
@@ -59,7 +57,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     out = ["--out", str(root / "zoo.json"), "--table", str(root / "zoo.csv")]
     out += ["--curves", str(root / "curves.json")]
     stats = ["--experiment-stats", str(root / "missing.json")]  # measured makespan optional
-    zoo = ["zoo", *p, "--train-model", str(root / "models"), "--zoo-dir", str(root / "zoo")]
+    zoo = ["zoo", *p, "--zoo-dir", str(root / "zoo")]
     assert main([*zoo, *stats, *out]) == 0
     return root
 
@@ -105,7 +103,7 @@ def test_paper_rule_equals_the_detect_stage(run_dir: Path, store_dir: Path) -> N
     params = config.load_params(run_dir / "params.yaml")
     store = Store.load(store_dir)
     rule = DecisionRule.from_params(params["detect"], window=350)
-    frame = decide(store, store.ids("reactive"), load_scorer(run_dir / "models"), rule)
+    frame = decide(store, store.ids("reactive"), load_scorer(run_dir / "zoo" / "paper_fcn"), rule)
     conf = Confusion.from_frame(frame)
     entry = json.loads((run_dir / "zoo.json").read_text())["models"]["paper_fcn"]
     ver = entry["paper_rule"]["verification"]

@@ -341,9 +341,9 @@ def _row_entries(
 def _versus_paper(
     best: dict[str, Any] | None, draws: dict[str, dict[str, Any]], zoo: dict[str, Any]
 ) -> dict[str, Any] | None:
-    """The best row against the paper's rule on the train stage's model (paired over the
-    same verification replicates); None without a best or without that model."""
-    reference = str(zoo["from_train_stage"])
+    """The best row against the paper's rule on the reference model `zoo.reference`
+    (paired over the same verification replicates); None without a best or that model."""
+    reference = str(zoo["reference"])
     if best is None or reference not in draws:
         return None
     key = {"paper": "paper_rule", "cv": "cv_rule"}.get(best["rule"], best["rule"])
@@ -369,7 +369,7 @@ def summarize(
         if e.get("policies", {}).get(r["rule"], {}).get("kind") == "stopping"
     ]
     summary = {
-        "from_train_stage": zoo["from_train_stage"],
+        "reference": zoo["reference"],
         "selection": {
             "validation_attempts": len(entries[0]["validation_attempts"]) if entries else 0,
             "verification_attempts": n_verification,
@@ -389,7 +389,7 @@ def summarize(
     curves = {
         "measured_preemptive_s": measured_preemptive_s,
         "best": best,
-        "from_train_stage": summary["from_train_stage"],
+        "reference": summary["reference"],
         "models": {
             e["model"]: {
                 "curves": e["curves"],

@@ -82,7 +82,7 @@ def make(
 ) -> dict[str, Path]:
     """Both panels at double-column width, one y range for both that no curve leaves."""
     models = curves.get("models") or {}
-    fcn = curves.get("from_train_stage")
+    fcn = curves.get("reference")
     if fcn not in models:
         fcn = next(iter(models), None)
     if fcn is None:

@@ -78,9 +78,9 @@ def _best_rows(summary: dict[str, Any]) -> list[Row]:
 
 
 def _optimised_rows(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[Row]:
-    """Rows optimised_threshold and eq1_optimised_preemptive_s: the train stage's model
+    """Rows optimised_threshold and eq1_optimised_preemptive_s: the reference model
     with its CV-selected rule (none where the zoo did not run it)."""
-    fcn = summary["from_train_stage"]
+    fcn = summary["reference"]
     fcn_cv = next((r for r in rows if r["model"] == fcn and r["rule"] == "cv"), None)
     if fcn_cv is None:
         return []

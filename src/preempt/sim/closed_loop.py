@@ -21,6 +21,7 @@ Episode seeds come from `sim.closed_loop.seed`, not the training data's.
 
 from __future__ import annotations
 
+import copy
 import logging
 import tempfile
 import time
@@ -37,6 +38,7 @@ from preempt.data.preprocess import Settings, build_store
 from preempt.detect.confusion import Confusion
 from preempt.makespan.formulas import PAPER_STEP_S, eq9_printed, reactive_array
 from preempt.makespan.measured import eq1_prediction
+from preempt.schema import ConfigError
 from preempt.sim.collect import (
     SimAttempt,
     dataset_folders,
@@ -44,30 +46,37 @@ from preempt.sim.collect import (
     run_units,
     write_collection,
 )
-from preempt.sim.config import SimConfig
+from preempt.sim.config import ClosedLoopConfig, SimConfig
 from preempt.sim.detector import DetectorFactory
 from preempt.training.fit import export, fit
 
-__all__ = ["closed_loop", "episode_table", "predictions", "train_detector"]
+__all__ = ["closed_loop", "detector_params", "episode_table", "predictions", "train_detector"]
 
 log = logging.getLogger(__name__)
 
 
+def detector_params(params: dict[str, Any], cl: ClosedLoopConfig) -> dict[str, Any]:
+    """params with the closed loop's own `model` and `train` (epochs capped, no resume)."""
+    if not cl.model or not cl.train:
+        raise ConfigError(
+            "params.yaml: sim.closed_loop.model and .train are missing; compose params.yaml "
+            "from conf/ (`preempt compose_params`)"
+        )
+    train = copy.deepcopy(cl.train)
+    budget = train["trainer"]["max_epochs"] or cl.max_epochs
+    train["trainer"]["max_epochs"] = min(int(budget), int(cl.max_epochs))
+    train["resume"] = False
+    return {**params, "model": copy.deepcopy(cl.model), "train": train}
+
+
 def train_detector(
-    params: dict[str, Any], raw: Path, out_dir: Path, max_epochs: int, progress: bool = False
+    fit_params: dict[str, Any], raw: Path, out_dir: Path, progress: bool = False
 ) -> dict[str, Any]:
-    """Fit the detector on raw/<training folder>; export model.pt into out_dir."""
-    data = params["data"]
-    settings = Settings.from_params(data)
+    """Fit the detector (`detector_params`) on raw/<training folder>; export model.pt."""
+    settings = Settings.from_params(fit_params["data"])
     training = settings.experiments["training"]
     settings = replace(settings, experiments={"training": training}, workers=1)
     store = build_store(raw, settings)
-    train = dict(params["train"])
-    train["trainer"] = dict(train["trainer"])
-    budget = train["trainer"]["max_epochs"] or max_epochs
-    train["trainer"]["max_epochs"] = min(int(budget), int(max_epochs))
-    train["resume"] = False
-    fit_params = {**params, "train": train}
     with tempfile.TemporaryDirectory(prefix="sim-closed-loop-") as work:
         metrics, lit = fit(fit_params, store, Path(work), live_dir=None, progress=progress)
     with io.atomic_dir(out_dir) as tmp:
@@ -231,9 +240,10 @@ def closed_loop(
     cl = cfg.closed_loop
     n_workers = cl.workers if workers is None else workers
     t0 = time.perf_counter()
-    train_metrics = train_detector(params, raw, model_dir, cl.max_epochs, progress=False)
+    fit_params = detector_params(params, cl)
+    train_metrics = train_detector(fit_params, raw, model_dir, progress=False)
     t_train = time.perf_counter() - t0
-    factory = DetectorFactory.from_params(model_dir / "model.pt", params)
+    factory = DetectorFactory.from_params(model_dir / "model.pt", fit_params)
     units = plan_units(
         {
             "reactive": (cl.reactive_episodes, "reactive", True),
@@ -261,7 +271,7 @@ def closed_loop(
     sim_seconds = float(sum(a.duration_s for r in results for a in r))
     metrics = {
         "detector": {
-            "model": params["model"]["name"],
+            "model": cl.model["name"],
             "train": {k: v for k, v in train_metrics.items() if not isinstance(v, list)},
             "fit_wall_s": t_train,
         },

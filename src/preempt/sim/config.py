@@ -185,9 +185,13 @@ class ClosedLoopConfig:
     """Stage `sim_closed_loop`: detector trained on simulated training data, then episodes.
 
     `max_epochs` caps the paper's training budget (the simulated training set is small);
-    `reactive_episodes` / `preemptive_episodes` are run live with that detector.
+    `reactive_episodes` / `preemptive_episodes` are run live with that detector. `model`
+    and `train` are the detector's own (conf/model, conf/train, composed into params by
+    conf/sim/default.yaml), so the train stage's experiments leave the simulator alone.
     """
 
+    model: dict[str, Any] = field(default_factory=dict)
+    train: dict[str, Any] = field(default_factory=dict)
     max_epochs: int = 60
     reactive_episodes: int = 120
     preemptive_episodes: int = 120
@@ -199,6 +203,9 @@ class ClosedLoopConfig:
             raise ValueError("sim.closed_loop: epochs and episode counts must be >= 1")
         if self.workers < 1:
             raise ValueError("sim.closed_loop.workers must be >= 1")
+        for key in ("model", "train"):
+            if not isinstance(getattr(self, key), Mapping):
+                raise ValueError(f"sim.closed_loop.{key} must be a mapping (conf/{key})")
 
 
 @dataclass(frozen=True)

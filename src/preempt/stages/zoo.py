@@ -1,20 +1,20 @@
 """Stage `zoo`: every model of the zoo through one protocol; the best detector.
 
-Per model (params `zoo.models`; `zoo.from_train_stage` from the train stage's export
-`--train-model`, the others from `--zoo-dir`/NAME, stage `zoo_train@NAME`): the paper's
-rule and the rule chosen by cross-validated Eq. 1 makespan on the training experiment's
-validation split (`preempt.analysis.zoo`), each reported once on the reactive
-verification set. The best detector is chosen by its training score only (the CV
-estimate for a selected rule, the validation makespan for the paper's fixed rule); the
-verification set never takes part in a choice.
+Per model (params `zoo.models`, each from `--zoo-dir`/NAME, stage `zoo_train@NAME`; the
+paired reference is `zoo.reference` with the paper's rule): the paper's rule and the rule
+chosen by cross-validated Eq. 1 makespan on the training experiment's validation split
+(`preempt.analysis.zoo`), each reported once on the reactive verification set. The best
+detector is chosen by its training score only (the CV estimate for a selected rule, the
+validation makespan for the paper's fixed rule); the verification set never takes part
+in a choice.
 
 Writes `--out` (per model and rule: confusion, MTN/MTP, Eq. 1 on both sets), `--table`
 (CSV, one row per model and rule) and `--curves` (makespan against threshold, for
 fig_threshold). The report stage turns the metrics into rows (`preempt.report.zoo`).
 
 Example:
-  preempt zoo --store data/store --params params.yaml --train-model models \\
-      --zoo-dir models_zoo --experiment-stats metrics/experiment_stats.json \\
+  preempt zoo --store data/store --params params.yaml --zoo-dir models_zoo \\
+      --experiment-stats metrics/experiment_stats.json \\
       --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
 """
 
@@ -43,7 +43,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_paths(
         parser,
         {
-            "--train-model": "the train stage's export folder",
             "--zoo-dir": "the zoo_train exports (one NAME/ each)",
             "--experiment-stats": "measured preemptive makespan (stage experiment_stats); "
             "absent: not compared",
@@ -61,16 +60,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _evaluate(
     name: str, params: dict[str, Any], store: Store, ver_ids: Any, args: argparse.Namespace
 ) -> dict[str, Any]:
-    """One model's entry, its export found by the zoo's rule (see the module docstring)."""
+    """One model's entry, from its zoo_train export `--zoo-dir`/NAME."""
     t0 = time.perf_counter()
-    if name == config.section(params, "zoo", "from_train_stage"):
-        eff, path = params, args.train_model
-        trained = str(params["model"]["name"])
-        if trained != name:
-            log.warning("the train stage's model is %s, not %s: reported as such", trained, name)
-            name = trained
-    else:
-        eff, path = model_params(params, name), args.zoo_dir / name
+    eff, path = model_params(params, name), args.zoo_dir / name
     scorer = load_scorer(path)
     entry = evaluate_model(name, scorer, store, eff, ver_ids, progress=not args.no_progress)
     entry["source"] = str(path)

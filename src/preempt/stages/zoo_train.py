@@ -1,12 +1,13 @@
 """Stage `zoo_train@NAME`: train one zoo model with its budget and export it.
 
 Composes the model's parameters (`preempt.training.zoo_params.model_params`:
-conf/model/NAME.yaml, params `zoo.budgets.NAME`, this run's `train`, `data.window` and
-`seed`), trains it with the train stage's own code (`preempt.training.run.run_one`: the
-same data split, seeds and determinism) in a throw-away work directory (no resume: each
-budget is minutes), and exports it as the train stage does: `model.pt` + `detector.onnx`
-(torch models) or `model.npz` (MiniRocket's fitted arrays, no pickle). The paper FCN is
-not trained here: the zoo takes it from the `train` stage (params `zoo.from_train_stage`).
+conf/model/NAME.yaml, params `zoo.budgets.NAME` over the zoo's own `zoo.train`,
+`data.window` and `seed`), trains it with the train stage's own code
+(`preempt.training.run.run_one`: the same data split, seeds and determinism) in a
+throw-away work directory (no resume), and exports it as the train stage does:
+`model.pt` + `detector.onnx` (torch models) or `model.npz` (MiniRocket's fitted arrays,
+no pickle). The paper FCN is trained here too (zoo_train@paper_fcn), so that the zoo
+does not depend on the `train` stage's experiments.
 
 Example:
   preempt zoo_train gru --store data/store --params params.yaml --out models_zoo/gru \\
@@ -38,8 +39,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
-    if args.name == config.section(params, "zoo", "from_train_stage"):
-        raise SystemExit(f"{args.name} comes from the train stage (zoo.from_train_stage)")
     eff = model_params(params, args.name)
     eff["train"]["resume"] = False
     t0 = time.perf_counter()
