@@ -215,6 +215,17 @@ zoo:
       stop_issue_commit:
         horizon: end
         commit: true
+      stop_cal:
+        horizon: any
+        commit: false
+        calibrated: true
+      stop_commit_cal:
+        horizon: any
+        commit: true
+        calibrated: true
+    calibration:
+      method: temperature
+      weighting: attempt
     restart_cost_s: 0.0
     fixed_point:
       iterations: 50

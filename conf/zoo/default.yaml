@@ -64,6 +64,15 @@ policies:
     stop_commit: {horizon: any, commit: true}
     stop_issue: {horizon: end, commit: false}
     stop_issue_commit: {horizon: end, commit: true}
+    # the full rule on P(failure) calibrated as below (fitted on the training traces, a
+    # fold's calibrator without its fold); commit keeps the paper's Pos, raw P(success) >
+    # detect.threshold on the calibrated scale; absent `calibrated` = false (raw)
+    stop_cal: {horizon: any, commit: false, calibrated: true}
+    stop_commit_cal: {horizon: any, commit: true, calibrated: true}
+  # the calibrated variants' calibrator (preempt.analysis.calibration): temperature =
+  # one parameter, monotone, keeps the ranking; weighting attempt = each attempt's windows
+  # weigh 1 in all
+  calibration: {method: temperature, weighting: attempt}
   # extra cost of an abort over a natural failure (s); 0 = the makespan's own convention
   restart_cost_s: 0.0
   fixed_point: {iterations: 50, tolerance_s: 1.0e-6}

@@ -197,3 +197,32 @@ def test_an_interval_across_zero_is_not_a_ranking() -> None:
     assert zoo._verdict(-2.0, None, 1.0) == (
         "2.0 s faster, no interval (undefined bootstrap replicates)"
     )
+
+
+def test_the_findings_compare_calibrated_variants_with_their_raw_twins() -> None:
+    m = _with_policies()
+    stop = m["models"]["paper_fcn"]["policies"]["stop"]
+    cal = copy.deepcopy(stop)
+    cal["cv_makespan_s"] = 55.0
+    cal["policy"] = {
+        "calibrator": {"method": "temperature"},
+        "training_calibration": {"ece_window_raw": 0.2, "ece_window_oof": 0.05},
+    }
+    cal["verification_intervals"]["vs_uncalibrated"] = {
+        "policy": "stop",
+        "eq1": {"value_s": -3.0, "ci_s": [-6.0, -1.0]},
+        "replay": {"value_s": -2.0, "ci_s": [-5.0, 1.0]},
+    }
+    m["models"]["paper_fcn"]["policies"]["stop_cal"] = cal
+    markdown = zoo.fragment({"zoo": m}, {}).sections[0].markdown
+    assert "the out-of-fold window ECE on training is lower than raw for 1 of 1 models" in (
+        markdown
+    )
+    assert "1 of 1 calibrated variants score lower on training CV than their raw twin" in markdown
+    assert "of 1 pairs 1 are faster with an interval below 0 (paper_fcn stop_cal)" in markdown
+    assert "It runs on the model's raw probabilities" in markdown  # the chosen one is raw
+    m["stopping_best"] = {**m["stopping_best"], "rule": "stop_cal"}
+    markdown = zoo.fragment({"zoo": m}, {}).sections[0].markdown
+    assert "It reads P(failure) after temperature calibration on the training traces" in markdown
+    raw_only = zoo.fragment({"zoo": _with_policies()}, {}).sections[0].markdown
+    assert "Calibrated variants" not in raw_only

@@ -67,7 +67,7 @@ def test_zoo_outputs(run_dir: Path) -> None:
     assert set(metrics["models"]) == {"paper_fcn", "khanna_fcn", "minirocket"}
     rows = list(csv.DictReader((run_dir / "zoo.csv").open()))
     policies = ("paper", "cv", "stop", "stop_commit", "stop_issue", "stop_issue_commit",
-                "timed_threshold")  # fmt: skip
+                "stop_cal", "stop_commit_cal", "timed_threshold")  # fmt: skip
     assert [(r["model"], r["rule"]) for r in rows] == [
         (m, rule) for m in ("paper_fcn", "khanna_fcn", "minirocket") for rule in policies
     ]
@@ -92,7 +92,10 @@ def test_zoo_outputs(run_dir: Path) -> None:
         "best_vs_paper_rule_diff_s",
         "best_vs_paper_rule_diff_ci_high_s",
     ]
-    assert all(isinstance(r.reproduced, int | float) for r in frag.rows)
+    # an interval's upper end may be infinite on 8 verification attempts (replicates in
+    # which no success ends an episode, written as null); every other row is a number
+    for r in frag.rows:
+        assert isinstance(r.reproduced, int | float) or r.id.endswith("_ci_high_s"), r.id
     curves = json.loads((run_dir / "curves.json").read_text())
     c = curves["models"]["paper_fcn"]["curves"]
     assert len(c["thresholds"]) == len(c["verification_offset0_s"]) == len(c["training_cv_s"])

@@ -5,7 +5,9 @@ so it needs probabilities that mean what they say; the networks' softmax outputs
 not shown to (and MiniRocket's are a sigmoid of a ridge score, not a probability at
 all). A calibrator maps a model's P(failure) per window to a calibrated one, fitted on
 the out-of-fold traces of `preempt.training.crossfit` (windows of training attempts the
-model never saw), never on the verification experiments.
+model never saw), never on the verification experiments; the zoo's calibrated stopping
+policies fit theirs on the policies' training traces, fold by fold
+(`preempt.analysis.policies`).
 
 Methods (`fit(method=...)`), all monotone in the raw score so a model's ranking of
 windows is kept:
@@ -36,6 +38,7 @@ API for the stopping policy::
     probs = cal.apply_probs(traces.probs) # (M, 2) [P(success), P(failure)], for Traces
     cal.as_dict() / calibration.from_dict(d)  # JSON persistence (no pickle)
     y, w = calibration.window_labels(traces, "attempt")  # labels and weights of Traces
+    cal = calibration.fit_traces(traces, "temperature", attempts=keep)  # keep: (n,) bool
     calibration.calibrated_traces(traces, cal)           # Traces with calibrated probs
 """
 
@@ -265,6 +268,22 @@ def scores(
     return out
 
 
+def fit_traces(
+    traces: Traces, method: str, weighting: str = "attempt", attempts: np.ndarray | None = None
+) -> Calibrator:
+    """The `method` calibrator of `traces`' windows, fitted only on the windows of the
+    attempts `attempts` selects ((n,) bool; None: all), so a fold can be left out."""
+    y, w = window_labels(traces, weighting)
+    p = np.asarray(traces.probs, dtype=np.float64)[:, 1]
+    if attempts is not None:
+        keep = np.asarray(attempts, dtype=bool)
+        if keep.shape != (traces.n,):
+            raise ValueError("one selection flag per attempt")
+        rows = np.repeat(keep, traces.lengths)
+        p, y, w = p[rows], y[rows], w[rows]
+    return fit(p, y, method, w)
+
+
 def cross_calibrate(
     traces: Traces, fold: np.ndarray, method: str, weighting: str = "attempt"
 ) -> np.ndarray:
@@ -273,13 +292,12 @@ def cross_calibrate(
     fold = np.asarray(fold, dtype=np.int64)
     if fold.shape != (traces.n,):
         raise ValueError("one fold per attempt")
-    y, w = window_labels(traces, weighting)
     p = np.asarray(traces.probs, dtype=np.float64)[:, 1]
     window_fold = np.repeat(fold, traces.lengths)
     out = np.full(p.shape, np.nan)
     for f in np.unique(fold):
         held = window_fold == f
-        out[held] = fit(p[~held], y[~held], method, w[~held]).apply(p[held])
+        out[held] = fit_traces(traces, method, weighting, fold != f).apply(p[held])
     return out
 
 

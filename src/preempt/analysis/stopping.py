@@ -23,9 +23,10 @@ does and also where waiting a little (until the short successes are done) would 
 docs/stopping.md and the exhaustive search in the tests.
 
 Assumptions: p is the attempt's failure probability given everything seen at t (a
-calibrated probability of a running attempt; raw model outputs until calibration is
-applied: `with_probs` is the hook), and beyond t only survival informs (the option value
-of the model's later outputs is not counted, which makes the rule a little eager).
+calibrated probability of a running attempt: the zoo's `_cal` variants read calibrated
+traces, `preempt.analysis.policies`; the others raw model outputs), and beyond t only
+survival informs (the option value of the model's later outputs is not counted, which
+makes the rule a little eager).
 V is the policy's own makespan: a fixed point `V <- makespan(policy(V))` (Dinkelbach's
 iteration for a ratio of expectations), started from the never-abort makespan.
 
@@ -35,7 +36,6 @@ threshold, ends the watching: the attempt runs to its end.
 
 from __future__ import annotations
 
-import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -188,11 +188,6 @@ class StoppingPolicy:
             "threshold_max": float(self.lo[finite].max()) if finite.any() else None,
             "upper_bound_used": bool(np.isfinite(self.hi).any()),
         }
-
-
-def with_probs(traces: Traces, probs: np.ndarray) -> Traces:
-    """The calibration hook: the same traces with (calibrated) probabilities."""
-    return dataclasses.replace(traces, probs=np.asarray(probs, dtype=np.float64))
 
 
 def first_decisions(

@@ -220,15 +220,71 @@ def _findings(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
         verdict = _verdict(
             stop["vs_paper_eq1_s"], stop["vs_paper_eq1_ci_low_s"], stop["vs_paper_eq1_ci_high_s"]
         )
+        cal = _policy(summary, stop["model"], stop["rule"]).get("policy", {}).get("calibrator")
+        reads = (
+            "It runs on the model's raw probabilities, while its optimality assumes calibrated "
+            "ones conditioned on the attempt still running"
+            if cal is None
+            else f"It reads P(failure) after {cal['method']} calibration on the training "
+            "traces (pooled over time, not conditioned on the attempt still running at t)"
+        )
         lines.append(
             f"The stopping policy chosen on training ({stop['model']}, {stop['rule']}) against "
-            f"its paper rule: {verdict}. "
-            "It runs on the models' raw probabilities, while its optimality assumes "
-            "calibrated ones conditioned on the attempt still running; `stop_issue` is the "
-            "issue's one-shot inequality, optimal only for a single abort-or-run-on decision "
-            "(docs/stopping.md)."
+            f"its paper rule: {verdict}. {reads}; `stop_issue` is the issue's one-shot "
+            "inequality, optimal only for a single abort-or-run-on decision (docs/stopping.md)."
         )
-    return lines
+    calibrated = _calibration_finding(summary)
+    return lines + ([calibrated] if calibrated else [])
+
+
+def _policy(summary: dict[str, Any], model: str, rule: str) -> dict[str, Any]:
+    """The metrics entry of `model`'s fitted policy `rule` ({} for a grid rule)."""
+    return summary["models"][model].get("policies", {}).get(rule, {})
+
+
+def _twins(summary: dict[str, Any]) -> list[tuple[str, str, dict[str, Any], dict[str, Any]]]:
+    """(model, calibrated variant, its entry, its raw twin's entry) of every model."""
+    return [
+        (model, name, p, e["policies"][p["verification_intervals"]["vs_uncalibrated"]["policy"]])
+        for model, e in summary["models"].items()
+        for name, p in e.get("policies", {}).items()
+        if "vs_uncalibrated" in (p.get("verification_intervals") or {})
+    ]
+
+
+def _calibration_finding(summary: dict[str, Any]) -> str | None:
+    """The calibrated stopping variants against their raw twins (None without any)."""
+    twins = _twins(summary)
+    if not twins:
+        return None
+    method = twins[0][2]["policy"]["calibrator"]["method"]
+    ece = {m: p["policy"]["training_calibration"] for m, _, p, _ in twins}
+    ece_pairs = [(c["ece_window_oof"], c["ece_window_raw"]) for c in ece.values()]
+    ece_pairs = [(a, b) for a, b in ece_pairs if None not in (a, b)]
+    lower_ece = sum(a < b for a, b in ece_pairs)
+    scored = [
+        (p, raw) for *_, p, raw in twins if None not in (p["cv_makespan_s"], raw["cv_makespan_s"])
+    ]
+    lower_cv = sum(p["cv_makespan_s"] < raw["cv_makespan_s"] for p, raw in scored)
+    diffs = [
+        (f"{m} {n}", p["verification_intervals"]["vs_uncalibrated"]["eq1"]) for m, n, p, _ in twins
+    ]
+    ends = [(who, d["ci_s"]) for who, d in diffs if None not in d["ci_s"]]
+    faster = [who for who, (_, hi) in ends if hi < 0]
+    slower = [who for who, (lo, _) in ends if lo > 0]
+    return (
+        f"Calibrated variants (`_cal`: {method} calibration fitted on each model's training "
+        "traces, a fold's calibrator without its fold, the final one applied once to "
+        f"verification): the out-of-fold window ECE on training is lower than raw for "
+        f"{lower_ece} of {len(ece_pairs)} models; {lower_cv} of {len(scored)} calibrated "
+        "variants score lower on training CV than their raw twin. Against the raw twin on the "
+        f"same verification episodes (paired Eq. 1), of {len(ends)} pairs {len(faster)} are "
+        "faster with an interval below 0"
+        + (f" ({', '.join(faster)})" if faster else "")
+        + f" and {len(slower)} slower with an interval above 0"
+        + (f" ({', '.join(slower)})" if slower else "")
+        + "; the others are not distinguishable."
+    )
 
 
 def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
