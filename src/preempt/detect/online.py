@@ -9,12 +9,22 @@ This is what a robot runs (it satisfies `preempt.bt.robot.Classifier`: `reset()`
 2. from the rule's start sample (contact + offset) feeds a `Stepper` (the incremental
    FCN, or a full-window fallback), which gives P(success), P(failure) once a full
    window has been seen;
-3. applies `preempt.detect.rule` to each new output; the first crossing is latched:
-   `push` returns that decision from then on (the paper's rule decides once), while
+3. asks a `StepPolicy` about each new output: by default the paper's rule
+   (`preempt.detect.rule.step_code` through `PaperRule`), or a makespan-optimal
+   `preempt.analysis.stopping.StoppingPolicy` (docs/stopping.md), which also needs the
+   output's time. The first decision is latched: `push` returns it from then on (the
+   paper's rule decides once; the stopping policy's offline evaluation,
+   `stopping.apply`, also keeps an attempt's first NEG or commit POS), while
    `last_output` keeps following the network, as the recorded detector column does.
+   A stopping policy without `commit_threshold` never says POS, so it keeps re-checking
+   a running success to the end, as offline.
 """
 
 from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -22,6 +32,29 @@ from preempt.bt.robot import Decision
 from preempt.data.contact import ContactRule
 from preempt.detect.incremental import Stepper
 from preempt.detect.rule import NONE, POS, DecisionRule, step_code
+
+
+class StepPolicy(Protocol):
+    """Decides one network output: POS, NEG or NONE (`preempt.detect.rule` codes).
+
+    `t_s` is the output's decision time, s from the attempt's first sample by the sample
+    count (decision 0016: (index + 1) x period), the offline traces' `step_time_s`.
+    `preempt.analysis.stopping.StoppingPolicy` satisfies it structurally, so detect does
+    not import analysis.
+    """
+
+    def decide(self, t_s: float, p_success: float, p_failure: float) -> int: ...
+
+
+@dataclass(frozen=True)
+class PaperRule:
+    """The paper's fixed threshold as a `StepPolicy` (time plays no part)."""
+
+    threshold: float
+    inclusive: bool
+
+    def decide(self, t_s: float, p_success: float, p_failure: float) -> int:
+        return step_code(p_success, p_failure, self.threshold, self.inclusive)
 
 
 class StreamingContact:
@@ -63,6 +96,10 @@ class StreamingContact:
 class OnlineDetector:
     """Streaming early-failure detector (a `preempt.bt.robot.Classifier`).
 
+    `rule` says where the first window starts (and, without `policy`, what decides);
+    `policy` replaces the paper's threshold, and then `sample_period_s` (params
+    data.sample_period_s) times its outputs.
+
     Attributes after each push: `n_pushed`, `contact_index` (-1 until found),
     `start_index` (first sample of the first window, -1 until known), `decision`
     ("Pos", "Neg" or None), `decision_index` (sample index, -1 before a decision) and
@@ -70,15 +107,26 @@ class OnlineDetector:
     """
 
     def __init__(
-        self, stepper: Stepper, rule: DecisionRule, contact: ContactRule | None = None
+        self,
+        stepper: Stepper,
+        rule: DecisionRule,
+        contact: ContactRule | None = None,
+        policy: StepPolicy | None = None,
+        sample_period_s: float | None = None,
     ) -> None:
         if stepper.window != rule.window:
             raise ValueError(
                 f"model window {stepper.window} != detect window {rule.window}; "
                 "set detect.window (or data.window) to the model's"
             )
+        if policy is not None and not (sample_period_s is not None and sample_period_s > 0):
+            raise ValueError("a stopping policy needs sample_period_s > 0 to time its outputs")
         self.stepper = stepper
         self.rule = rule
+        self.policy: StepPolicy = (
+            PaperRule(rule.threshold, rule.inclusive) if policy is None else policy
+        )
+        self.sample_period_s = math.nan if sample_period_s is None else float(sample_period_s)
         self.contact = StreamingContact(contact)
         self.reset()
 
@@ -114,7 +162,7 @@ class OnlineDetector:
             return self.decision
         self._output = (float(probs[0]), float(probs[1]))
         if self.decision is None:
-            code = step_code(*self._output, self.rule.threshold, self.rule.inclusive)
+            code = self.policy.decide((i + 1) * self.sample_period_s, *self._output)
             if code != NONE:
                 self.decision = "Pos" if code == POS else "Neg"
                 self.decision_index = i
