@@ -484,6 +484,7 @@ stages:
       - src/preempt/stages/zoo.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/bounds.py
+      - src/preempt/analysis/calibration.py
       - src/preempt/analysis/intervals.py
       - src/preempt/analysis/measured.py
       - src/preempt/analysis/policies.py
