@@ -35,6 +35,10 @@ def test_profile_starts_at_contact() -> None:
     assert len(prof) == 8
     np.testing.assert_allclose(prof["failure_F_z"], -15.0, atol=0.3)
     np.testing.assert_allclose(prof["success_F_z"], -1.0, atol=0.3)
+    # bins are 25 samples of the simulated sensor's 0.02 s period: 0.5 s apart
+    np.testing.assert_allclose(np.diff(prof["t_s"]), 0.5)
+    slower = median_profile(_traces(), bins=8, sample_period_s=0.04)
+    np.testing.assert_allclose(np.diff(slower["t_s"]), 1.0)
 
 
 def test_needs_a_source() -> None:

@@ -26,6 +26,7 @@ from preempt.columns import FT_COLUMNS as CHANNELS
 from preempt.data.contact import ContactRule
 from preempt.data.preprocess import Settings, build_store
 from preempt.data.store import Store
+from preempt.sim.config import SensorConfig
 
 __all__ = [
     "attempt_features",
@@ -105,9 +106,17 @@ def feature_auc(features: pd.DataFrame) -> pd.DataFrame:
     return table.loc[order].reset_index(drop=True)
 
 
-def median_profile(traces: list[Trace], bins: int = 30, bin_samples: int = 25) -> pd.DataFrame:
-    """Median over attempts of the per-bin medians of F_z, |F_xy|, |T_xy| after contact."""
-    t = np.arange(bins) * bin_samples * 0.02
+def median_profile(
+    traces: list[Trace],
+    bins: int = 30,
+    bin_samples: int = 25,
+    sample_period_s: float = SensorConfig.sample_period_s,
+) -> pd.DataFrame:
+    """Median over attempts of the per-bin medians of F_z, |F_xy|, |T_xy| after contact.
+
+    The bins' times use the F/T sample period (the simulated sensor's, as the real one's).
+    """
+    t = np.arange(bins) * bin_samples * sample_period_s
     table = {"t_s": t}
     for label, want in (("success", False), ("failure", True)):
         chosen = [(ft, c) for ft, c, fail in traces if fail is want]
