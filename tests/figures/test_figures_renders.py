@@ -6,13 +6,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import mujoco
 import numpy as np
 import pytest
 import yaml
 from matplotlib.figure import Figure
 
-from preempt.figures import sequence, sim_view
+from preempt.figures import sequence
 from preempt.figures.style import DOUBLE_COLUMN_IN, Style
 from preempt.sim.render import RenderUnavailableError
 from preempt.sim.robot import SimRobot
@@ -59,16 +58,11 @@ def test_layout_says_rendering_and_tells_success_from_failure(
     assert "D" in texts_d and "twist ±15°" in texts_d
 
 
-def test_renderer_has_no_shadows() -> None:
+def test_the_scene_casts_no_shadows() -> None:
+    """At the source: every renderer of the cell (figures, `preempt.sim.render`) is shadow-free."""
     robot = SimRobot(sequence.sim_config(_params()), seed=0)
-    try:
-        renderer = sim_view.offscreen(robot.model, 32, 24)
-    except RenderUnavailableError as err:
-        pytest.skip(f"no offscreen OpenGL context (MUJOCO_GL=egl or osmesa) here: {err}")
-    try:
-        assert not renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW]
-    finally:
-        renderer.close()
+    assert robot.model.nlight >= 1
+    assert not robot.model.light_castshadow.any()
 
 
 def test_capture_reads_success_and_failure_from_the_simulator() -> None:

@@ -1,12 +1,11 @@
 """Offscreen views of the simulated cell for Fig. 1 and 4A: renderer, cameras, projection.
 
-Why here and not in `preempt.sim.render`: the figures need settings that only matter
-for pictures. Shadows are off: MuJoCo's shadow map self-shadows the plate's fill meshes
-in stripes ("shadow acne"; neither a larger `shadowsize` nor a tighter `shadowclip` or
-light cutoff removes them), and without shadows the stripes are gone while the
-headlight still shades every part. A top-down camera over the hole shows what a side
-view hides: how far the bearing sits off the hole. `project` maps world points into a
-render, so outlines and arrows can be drawn where the parts are.
+Why here and not in `preempt.sim.render`: the figures need views that only matter for
+pictures. A top-down camera over the hole shows what a side view hides: how far the
+bearing sits off the hole. `project` maps world points into a render, so outlines and
+arrows can be drawn where the parts are. The scene's lights cast no shadows
+(`preempt.sim.scene`), so every render, here and in `preempt.sim.render`, is free of
+the shadow map's stripes on the plate.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ __all__ = ["offscreen", "project", "top_camera"]
 
 
 def offscreen(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
-    """A renderer of `model` without shadows (see the module doc), or a named GL error."""
+    """An offscreen renderer of `model`, or an error that names the GL fix."""
     try:
         renderer = mujoco.Renderer(model, height=height, width=width)
     except Exception as err:  # the GL backends raise assorted types
@@ -33,7 +32,6 @@ def offscreen(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
             f"MuJoCo offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r}:"
             f" {err}. Fix: MUJOCO_GL=egl (libEGL) or osmesa, set before MuJoCo is imported."
         ) from err
-    renderer.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = False
     return renderer
 
 

@@ -158,7 +158,6 @@ def scene_xml(cfg: SimConfig) -> str:
   <option timestep="{cfg.timestep:.9g}" integrator="implicitfast" gravity="0 0 -9.81"/>
   <visual>
     <global offwidth="1280" offheight="960"/>
-    <quality shadowsize="2048"/>
     <headlight ambient="0.35 0.35 0.35" diffuse="0.4 0.4 0.4" specular="0 0 0"/>
   </visual>
   <default>
@@ -179,7 +178,8 @@ def scene_xml(cfg: SimConfig) -> str:
     <material name="matte" specular="0" shininess="0" reflectance="0"/>
   </asset>
   <worldbody>
-    <light pos="0.1 -0.2 0.5" dir="-0.2 0.4 -1" diffuse="0.8 0.8 0.8"/>
+    <!-- no shadows: the shadow map stripes the plate's fill meshes ("shadow acne") -->
+    <light pos="0.1 -0.2 0.5" dir="-0.2 0.4 -1" diffuse="0.8 0.8 0.8" castshadow="false"/>
     <light pos="-0.2 0.1 0.4" dir="0.4 -0.2 -1" diffuse="0.4 0.4 0.4" castshadow="false"/>
     <geom type="plane" size="0.3 0.3 0.01" pos="0 0 -0.0101" material="floor"
       contype="0" conaffinity="0"/>
