@@ -14,6 +14,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any, TypeVar
 
 from preempt.bt.robot import Pose
+from preempt.bt.runner import DEFAULT_PERIOD_S
 from preempt.bt.tree import TwistInsertParams
 from preempt.schema import ConfigError
 
@@ -104,7 +105,7 @@ class SensorConfig:
     values are quantised to 0.1 N and 0.001 N m.
     """
 
-    sample_period_s: float = 0.02
+    sample_period_s: float = DEFAULT_PERIOD_S  # the tree's tick: one F/T sample
     noise_sd: tuple[float, ...] = (0.26, 0.47, 0.62, 0.027, 0.024, 0.013)
     bias_sd: tuple[float, ...] = (0.27, 0.48, 0.65, 0.028, 0.028, 0.012)
     quantum: tuple[float, ...] = (0.1, 0.1, 0.1, 0.001, 0.001, 0.001)
