@@ -13,7 +13,7 @@ Inputs (`--input KEY=PATH`):
   unit-step curves, else `reactive_s` / `oracle_s`. Without the file the bounds are
   left out (and the legend says so).
 
-Left: the paper's FCN (from the train stage): verification curve, training CV curve, and
+Left: the reference model (zoo.reference, the paper's FCN): verification curve, CV curve, and
 the points: the authors' detector, ours at 0.90, ours with the CV-optimised rule, the
 best of the zoo. Right: every zoo model's verification curve, with its CV-selected
 threshold marked. Thresholds where Eq. 1 is undefined (every success aborted) are gaps.
