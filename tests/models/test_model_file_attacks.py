@@ -446,7 +446,7 @@ def test_zoo_exits_with_one_line(
     argv = ["zoo", "--models", "gru", "--zoo-dir", str(zoo_dir), "--store", str(store_dir)]
     argv += ["--params", str(PARAMS), "--out", str(tmp_path / "zoo.json")]
     argv += ["--table", str(tmp_path / "zoo.csv"), "--no-progress"]
-    argv += ["--train-model", str(tmp_path / "models"), "--curves", str(tmp_path / "c.json")]
+    argv += ["--curves", str(tmp_path / "c.json")]
     argv += ["--experiment-stats", str(tmp_path / "none.json")]
     rc, message = run_cli(argv, caplog)
     assert rc == 2
