@@ -185,14 +185,7 @@ zoo:
     seed: 0
     max_attempts: null
     refit: true
-    budget:
-      train:
-        max_attempts: 24
-        val_fraction: 0.25
-        val_stride: 5
-        trainer:
-          max_epochs: 2
-          limit_train_batches: 4
+    budget: {}
     calibration:
       methods:
       - identity

@@ -44,11 +44,10 @@ crossfit:
   seed: ${seed}
   max_attempts: null      # null = every training attempt with a window
   refit: true             # also one model on all of them, beside the fold ensemble
-  # merged over the model's training (as zoo.budgets): this session's CPU budget, the
-  # CI-sized training of train=ci per fold (~3 min for 5 folds + refit on the 2-core box);
-  # {} trains each fold as the zoo trains the model (paper_fcn: 5 x ~24 min + refit ~30 min)
-  budget:
-    train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 2, limit_train_batches: 4}}
+  # merged over the model's zoo training (zoo.train and zoo.budgets.NAME): {} trains each
+  # fold as the zoo trains the model (paper_fcn: the paper's 250 epochs per fold); zoo=ci
+  # is CI-sized through its budgets
+  budget: {}
   calibration:
     methods: [identity, temperature, platt, isotonic]
     weighting: attempt    # each attempt's windows weigh 1 in all (or: window)
