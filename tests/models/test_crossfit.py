@@ -211,12 +211,15 @@ def test_the_crossfit_budget_is_merged_over_the_zoo_model() -> None:
     from preempt.stages.crossfit import effective_params
 
     params = config.compose(["zoo=ci"])
+    assert params["zoo"]["crossfit"]["budget"] == {}  # the default: train as the zoo does
     eff = effective_params(params, "khanna_fcn")
     assert eff["model"]["name"] == "khanna_fcn"
-    assert eff["train"]["max_attempts"] == 24  # zoo.crossfit.budget's CI-sized training
-    assert eff["train"]["trainer"]["max_epochs"] == 2
-    params["zoo"]["crossfit"]["budget"] = {}
-    assert effective_params(params, "khanna_fcn")["train"]["trainer"]["max_epochs"] == 1
+    assert eff["train"]["max_attempts"] == 24  # zoo=ci's budget for khanna_fcn
+    assert eff["train"]["trainer"]["max_epochs"] == 1
+    params["zoo"]["crossfit"]["budget"] = {"train": {"trainer": {"max_epochs": 2}}}
+    eff = effective_params(params, "khanna_fcn")
+    assert eff["train"]["trainer"]["max_epochs"] == 2  # merged over the zoo's budget
+    assert eff["train"]["max_attempts"] == 24
     params["zoo"]["crossfit"]["budget"] = {"detect": {"threshold": 0.5}}
     with pytest.raises(config.ConfigError, match="only model/train"):
         effective_params(params, "khanna_fcn")
