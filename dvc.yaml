@@ -392,9 +392,9 @@ stages:
 
   # K-fold cross-fitting (docs/crossfit.md): fold models without their fold, the
   # out-of-fold traces of every training attempt, calibration fitted and scored on them.
-  # zoo.crossfit.budget is the CI-sized training for now (~3 min); {} = the zoo's own.
+  # zoo.crossfit.budget {} trains each fold as the zoo trains the model (zoo=ci: CI-sized).
   crossfit:
-    foreach: [paper_fcn]
+    foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:
       cmd: preempt crossfit ${item} --store ${dataset.store} --params params.yaml
         --out models_crossfit/${item} --traces metrics/crossfit/${item}_oof.npz
@@ -462,6 +462,7 @@ stages:
 
   zoo:
     cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models_zoo
+      --crossfit-dir models_crossfit --crossfit-traces metrics/crossfit
       --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
       --no-progress
     deps:
@@ -471,6 +472,16 @@ stages:
       - models_zoo/gru
       - models_zoo/transformer
       - models_zoo/minirocket
+      - models_crossfit/paper_fcn
+      - models_crossfit/khanna_fcn
+      - models_crossfit/gru
+      - models_crossfit/transformer
+      - models_crossfit/minirocket
+      - metrics/crossfit/paper_fcn_oof.npz
+      - metrics/crossfit/khanna_fcn_oof.npz
+      - metrics/crossfit/gru_oof.npz
+      - metrics/crossfit/transformer_oof.npz
+      - metrics/crossfit/minirocket_oof.npz
       - conf/model
       - metrics/experiment_stats.json
       - src/preempt/__init__.py
@@ -485,8 +496,10 @@ stages:
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/bounds.py
       - src/preempt/analysis/calibration.py
+      - src/preempt/analysis/downstream.py
       - src/preempt/analysis/intervals.py
       - src/preempt/analysis/measured.py
+      - src/preempt/analysis/oof.py
       - src/preempt/analysis/policies.py
       - src/preempt/analysis/replay.py
       - src/preempt/analysis/select.py
@@ -509,7 +522,10 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/models
       - src/preempt/training/__init__.py
+      - src/preempt/training/crossfit.py
       - src/preempt/training/data.py
+      - src/preempt/training/fit.py
+      - src/preempt/training/module.py
       - src/preempt/training/zoo_params.py
     params:
       - zoo
@@ -716,7 +732,12 @@ stages:
       --input sim_calibration=metrics/sim/calibration.json
       --input sim_closed_loop=metrics/sim/closed_loop.json
       --input makespan=metrics/makespan.json
-      --input crossfit=metrics/crossfit/paper_fcn.json --params params.yaml
+      --input crossfit=metrics/crossfit/paper_fcn.json
+      --input crossfit_khanna_fcn=metrics/crossfit/khanna_fcn.json
+      --input crossfit_gru=metrics/crossfit/gru.json
+      --input crossfit_transformer=metrics/crossfit/transformer.json
+      --input crossfit_minirocket=metrics/crossfit/minirocket.json
+      --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json --headline paper_figures/headline.json
     deps:
@@ -729,6 +750,10 @@ stages:
       - metrics/sim/calibration.json
       - metrics/sim/closed_loop.json
       - metrics/crossfit/paper_fcn.json
+      - metrics/crossfit/khanna_fcn.json
+      - metrics/crossfit/gru.json
+      - metrics/crossfit/transformer.json
+      - metrics/crossfit/minirocket.json
       - src/preempt/__init__.py
       - src/preempt/config.py
       - src/preempt/errors.py
@@ -1510,8 +1535,16 @@ stages:
   fig_calibration:
     cmd: preempt figure fig_calibration --out paper_figures/fig_calibration --params params.yaml
       --input crossfit=metrics/crossfit/paper_fcn.json
+      --input crossfit_khanna_fcn=metrics/crossfit/khanna_fcn.json
+      --input crossfit_gru=metrics/crossfit/gru.json
+      --input crossfit_transformer=metrics/crossfit/transformer.json
+      --input crossfit_minirocket=metrics/crossfit/minirocket.json
     deps:
       - metrics/crossfit/paper_fcn.json
+      - metrics/crossfit/khanna_fcn.json
+      - metrics/crossfit/gru.json
+      - metrics/crossfit/transformer.json
+      - metrics/crossfit/minirocket.json
       - src/preempt/__init__.py
       - src/preempt/config.py
       - src/preempt/errors.py

@@ -180,6 +180,9 @@ zoo:
     folds: 5
     seed: 0
   max_attempts: null
+  deployed:
+  - ensemble
+  - refit
   crossfit:
     folds: 5
     seed: 0
@@ -217,7 +220,12 @@ zoo:
         commit: true
         calibrated: true
     calibration:
-      method: temperature
+      method: auto
+      candidates:
+      - identity
+      - temperature
+      - platt
+      - isotonic
       weighting: attempt
     restart_cost_s: 0.0
     fixed_point:

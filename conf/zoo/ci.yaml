@@ -24,8 +24,10 @@ selection:
   folds: 3
 max_attempts: 40
 crossfit:
-  folds: 3
+  folds: 3                # the fewest with which calibration `auto` can choose within a fold
   max_attempts: 24        # a CI-sized cross-fit: 3 folds of 8 attempts
+  refit: false            # the suite's time: the refit is tested in tests/stages/test_stages_zoo.py
+deployed: [ensemble]
 policies:
   timed_threshold:
     edges_s: [10.0, 20.0]

@@ -36,6 +36,12 @@ selection:
   seed: ${seed}
 # evaluate on at most this many attempts per set (null = all; the CI config sets it)
 max_attempts: null
+# the cross-fitted detectors the zoo adds per model (stage crossfit@NAME): NAME@ensemble
+# (mean P of the fold models) and NAME@refit (one model on every training attempt), their
+# rules, policies and calibration chosen on the out-of-fold traces of every training
+# attempt and judged once on verification; the best detector is chosen among them
+# (decision 0035). [] = the zoo_train models alone.
+deployed: [ensemble, refit]
 # cross-fitting (stage crossfit NAME, preempt.training.crossfit): K outcome-stratified
 # folds over the training attempts, each fold's model trained without its fold; the
 # out-of-fold traces are what calibration (and the policy search) is fitted on
@@ -68,10 +74,14 @@ policies:
     # detect.threshold on the calibrated scale; absent `calibrated` = false (raw)
     stop_cal: {horizon: any, commit: false, calibrated: true}
     stop_commit_cal: {horizon: any, commit: true, calibrated: true}
-  # the calibrated variants' calibrator (preempt.analysis.calibration): temperature =
-  # one parameter, monotone, keeps the ranking; weighting attempt = each attempt's windows
-  # weigh 1 in all
-  calibration: {method: temperature, weighting: attempt}
+  # the calibrated variants' calibrator (preempt.analysis.calibration): auto = the
+  # candidate with the lowest cross-fitted window Brier score on the training traces (a
+  # fold's choice made without the fold); all are monotone and keep the ranking;
+  # weighting attempt = each attempt's windows weigh 1 in all
+  calibration:
+    method: auto
+    candidates: [identity, temperature, platt, isotonic]
+    weighting: attempt
   # extra cost of an abort over a natural failure (s); 0 = the makespan's own convention
   restart_cost_s: 0.0
   fixed_point: {iterations: 50, tolerance_s: 1.0e-6}

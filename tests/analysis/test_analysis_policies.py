@@ -111,7 +111,7 @@ def test_calibration_changes_an_over_confident_models_probabilities() -> None:
     assert raw_fit.calibrator is None
     cal = cal_fit.calibrator
     assert cal is not None and cal.method == "temperature" and cal.slope < 0.5  # T > 2
-    scores = policies._calibration_scores(ctx, CFG)
+    scores = policies._calibration_scores(ctx, policies.Calibrate(ctx, CFG["calibration"]))
     assert scores["ece_window_oof"] < 0.5 * scores["ece_window_raw"]
     assert scores["brier_window_oof"] < scores["brier_window_raw"]
     # the calibrated rule reads other probabilities: its decisions on verification differ
@@ -154,3 +154,45 @@ def test_evaluate_pairs_each_calibrated_variant_with_its_raw_twin() -> None:
     assert versus["eq1"]["value_s"] == pytest.approx(expected)
     no_twin = {"stop_cal": CAL, "stop": {"horizon": "any", "commit": False}}
     assert policies.uncalibrated_twin("stop_cal", no_twin) is None  # the commit differs
+
+
+AUTO = {"method": "auto", "candidates": ["identity", "temperature", "isotonic"]}
+
+
+def test_auto_calibration_chooses_by_cross_fitted_brier() -> None:
+    """An over-confident model gets a calibrator, not the identity; a calibrated one may
+    keep its probabilities; either way the choice is the candidate of lowest Brier."""
+    rng = np.random.default_rng(4)
+    over = _traces(rng, 60, scale=4.0)
+    fold = cv_folds(over.success, 3, 0)
+    method, briers = policies.choose_method(over, fold, None, AUTO["candidates"])
+    assert method != "identity" and briers[method] == min(briers.values())
+    assert briers["identity"] > briers[method] + 0.01
+    ctx = _context(over, over)
+    cal, chosen = policies.Calibrate(ctx, {**AUTO, "weighting": "attempt"}).fit(None)
+    assert cal.method == method and chosen == briers
+
+
+def test_a_folds_calibration_choice_never_sees_its_own_outcomes() -> None:
+    """Flipping fold 0's outcomes leaves fold 0's chosen method and calibrator as they
+    were: both are made on the other folds only (nested cross-fitting)."""
+    rng = np.random.default_rng(5)
+    val = _traces(rng, 60, scale=4.0)
+    ctx = _context(val, val)
+    on_0 = ctx.fold == 0
+    flipped_val = dataclasses.replace(val, success=np.where(on_0, ~val.success, val.success))
+    flipped = dataclasses.replace(ctx, val=flipped_val, train_success=flipped_val.success)
+    settings = {**AUTO, "weighting": "attempt"}
+    weight = (~on_0).astype(np.float64)
+    mine, theirs = policies.Calibrate(ctx, settings), policies.Calibrate(flipped, settings)
+    assert mine.fit(weight) == theirs.fit(weight)
+    assert mine.fit(None) != theirs.fit(None)  # on all folds, the flip is seen
+
+
+def test_auto_without_candidates_is_refused() -> None:
+    ctx = _context(
+        _traces(np.random.default_rng(6), 20, scale=1.0),
+        _traces(np.random.default_rng(7), 10, scale=1.0),
+    )
+    with pytest.raises(ValueError, match="candidates"):
+        policies.Calibrate(ctx, {"method": "auto", "weighting": "attempt"})

@@ -59,3 +59,17 @@ def test_calibration_figure_refuses_metrics_without_calibration(tmp_path: Path) 
         fig.draw("fig_calibration", {"crossfit": path}, tmp_path / "a", Style(), {})
     with pytest.raises(FigureInputError, match="crossfit=PATH"):
         fig.draw("fig_calibration", {}, tmp_path / "a", Style(), {})
+
+
+def test_more_models_add_rows_of_scores_and_still_print_at_double_width(tmp_path: Path) -> None:
+    one, two = tmp_path / "a.json", tmp_path / "b.json"
+    one.write_text(json.dumps(_metrics()))
+    two.write_text(json.dumps({**_metrics(), "model": "gru"}))
+    style = Style(dpi=60, formats=("png", "pdf"), font_size=8)
+    alone = fig.draw("fig_calibration", {"crossfit": one}, tmp_path / "alone", style, {})
+    both = fig.draw(
+        "fig_calibration", {"crossfit": one, "crossfit_gru": two}, tmp_path / "both", style, {}
+    )
+    size = measure_pdf(both["pdf"])
+    assert not print_problems(size, PRINT_WIDTHS["double"], MIN_FONT_PT)
+    assert size.height_in > measure_pdf(alone["pdf"]).height_in + 3  # the two rows

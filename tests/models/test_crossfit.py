@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+import yaml
 from builders import tiny_store
 
 from preempt import config
@@ -19,6 +20,7 @@ from preempt.data.store import Store
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import load_scorer
 from preempt.io import MARKER
+from preempt.paths import PROJECT_ROOT
 from preempt.training import crossfit
 
 from .conftest import tiny_params
@@ -151,6 +153,7 @@ def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
             *(f"zoo.{o}" for o in ONE_EPOCH),
             "zoo.crossfit.max_attempts=12",
             "zoo.crossfit.folds=2",
+            "zoo.crossfit.refit=true",
         ]
     )
     params["zoo"]["crossfit"]["budget"] = {"train": {"trainer": {"max_epochs": 1}}}
@@ -223,3 +226,18 @@ def test_the_crossfit_budget_is_merged_over_the_zoo_model() -> None:
     params["zoo"]["crossfit"]["budget"] = {"detect": {"threshold": 0.5}}
     with pytest.raises(config.ConfigError, match="only model/train"):
         effective_params(params, "khanna_fcn")
+
+
+def test_every_zoo_model_is_cross_fitted_and_read_where_it_is_chosen() -> None:
+    """dvc.yaml's crossfit foreach is params zoo.models, and the zoo (the choice), the
+    report and fig_calibration read every one of those cross-fits (decision 0035)."""
+    stages = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
+    params = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
+    models = params["zoo"]["models"]
+    assert stages["crossfit"]["foreach"] == models
+    zoo_deps = set(stages["zoo"]["deps"])
+    for m in models:
+        assert {f"models_crossfit/{m}", f"metrics/crossfit/{m}_oof.npz"} <= zoo_deps, m
+        for stage in ("report", "fig_calibration"):
+            assert f"metrics/crossfit/{m}.json" in stages[stage]["deps"], (stage, m)
+            assert f"=metrics/crossfit/{m}.json" in stages[stage]["cmd"], (stage, m)

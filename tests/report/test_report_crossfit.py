@@ -139,3 +139,25 @@ def test_the_section_sits_between_the_zoo_and_the_simulator() -> None:
     assert crossfit.KEY == "crossfit"
     assert SECTIONS.index(crossfit) == SECTIONS.index(zoo) + 1
     assert SECTIONS.index(crossfit) + 1 == SECTIONS.index(sim_calibration)
+
+
+def test_more_cross_fits_get_a_comparison_with_the_lowest_brier_method() -> None:
+    """Inputs crossfit_NAME beside crossfit: one line per model, its lowest-Brier method;
+    the rows stay the reference's."""
+    gru = copy.deepcopy(_metrics())
+    gru["model"], gru["oof"]["window_auc"] = "gru", 0.71
+    gru["calibration"]["temperature"]["cross_fitted"] = _scores(0.20, 0.05)
+    frag = crossfit.fragment({"crossfit": _metrics(), "crossfit_gru": gru}, PARAMS)
+    assert [r.id for r in frag.rows] == [
+        r.id for r in crossfit.fragment({"crossfit": _metrics()}, PARAMS).rows
+    ]
+    table = frag.sections[1].markdown.splitlines()
+    fcn_line = next(line for line in table if line.startswith("| paper_fcn |"))
+    gru_line = next(line for line in table if line.startswith("| gru |"))
+    assert fcn_line.endswith("| isotonic |") and "0.610" in fcn_line
+    assert gru_line.endswith("| temperature |") and "0.710" in gru_line
+    assert "0.200 / 0.050" in gru_line
+
+
+def test_one_cross_fit_has_no_comparison() -> None:
+    assert len(crossfit.fragment({"crossfit": _metrics()}, PARAMS).sections) == 1

@@ -31,6 +31,8 @@ OVERRIDES = [
     "zoo.train.trainer.limit_train_batches=2",
     "zoo.budgets.paper_fcn.train.trainer.limit_train_batches=2",
     "zoo.models=[paper_fcn,khanna_fcn,minirocket]",
+    "zoo.crossfit.refit=true",  # zoo=ci spares the suite the refit; tested here
+    "zoo.deployed=[ensemble,refit]",
 ]
 MODELS = ("paper_fcn", "khanna_fcn", "minirocket")
 
@@ -57,27 +59,40 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     out = ["--out", str(root / "zoo.json"), "--table", str(root / "zoo.csv")]
     out += ["--curves", str(root / "curves.json")]
     stats = ["--experiment-stats", str(root / "missing.json")]  # measured makespan optional
+    for name in MODELS:  # CI-sized cross-fits: 3 folds and the refit
+        cf = ["crossfit", name, *p, "--out", str(root / "cf" / name)]
+        cf += ["--traces", str(root / "cf_traces" / f"{name}_oof.npz")]
+        cf += ["--metrics", str(root / f"{name}_cf.json"), "--work-dir", str(root / "ck" / name)]
+        assert main(cf) == 0
+        assert (root / "ck" / name).is_dir()  # dvc.yaml's persist output, even for MiniRocket
     zoo = ["zoo", *p, "--zoo-dir", str(root / "zoo")]
+    zoo += ["--crossfit-dir", str(root / "cf"), "--crossfit-traces", str(root / "cf_traces")]
     assert main([*zoo, *stats, *out]) == 0
     return root
 
 
+ENTRIES = [f"{m}{d}" for m in MODELS for d in ("", "@ensemble", "@refit")]
+
+
 def test_zoo_outputs(run_dir: Path) -> None:
     metrics = json.loads((run_dir / "zoo.json").read_text())
-    assert set(metrics["models"]) == {"paper_fcn", "khanna_fcn", "minirocket"}
+    assert list(metrics["models"]) == ENTRIES
     rows = list(csv.DictReader((run_dir / "zoo.csv").open()))
     policies = ("paper", "cv", "stop", "stop_commit", "stop_issue", "stop_issue_commit",
                 "stop_cal", "stop_commit_cal", "timed_threshold")  # fmt: skip
-    assert [(r["model"], r["rule"]) for r in rows] == [
-        (m, rule) for m in ("paper_fcn", "khanna_fcn", "minirocket") for rule in policies
-    ]
+    assert [(r["model"], r["rule"]) for r in rows] == [(m, r) for m in ENTRIES for r in policies]
     for name, entry in metrics["models"].items():
         for rule in ("paper_rule", "cv_rule"):
             ver = entry[rule]["verification"]
             assert sum(ver["counts"].values()) == ver["attempts"] == 8
-        assert entry["decision_period"] == (50 if name == "minirocket" else 1)
-    scored = [float(r["training_score_s"]) for r in rows if r["training_score_s"]]
+        assert entry["decision_period"] == (50 if name.startswith("minirocket") else 1)
+    # the best is chosen among the cross-fitted rows only, on their out-of-fold score
+    scored = [
+        float(r["training_score_s"]) for r in rows if r["training_score_s"] and "@" in r["model"]
+    ]
     assert metrics["best"]["training_score_s"] == pytest.approx(min(scored))
+    assert "@" in metrics["best"]["model"]
+    assert metrics["selection"]["chosen_on"] == "out_of_fold"
     frag = report.fragment({"zoo": metrics}, {})
     ids = [r.id for r in frag.rows]
     assert ids == [
@@ -92,6 +107,10 @@ def test_zoo_outputs(run_dir: Path) -> None:
         "best_vs_paper_rule_diff_s",
         "best_vs_paper_rule_diff_ci_high_s",
     ]
+    text = frag.sections[0].markdown
+    assert "paper_fcn@ensemble" in text and "The deployed cross-fitted detectors" in text
+    best_note = next(r.note for r in frag.rows if r.id == "best_detector")
+    assert "out-of-fold traces of 20 training attempts" in best_note
     # an interval's upper end may be infinite on 8 verification attempts (replicates in
     # which no success ends an episode, written as null); every other row is a number
     for r in frag.rows:
@@ -128,3 +147,25 @@ def test_figure_draws_from_the_zoo_curves(run_dir: Path, tmp_path: Path) -> None
     assert written["png"].stat().st_size > 10_000
     again = draw("fig_threshold", {"curves": run_dir / "curves.json"}, tmp_path / "b", Style(), {})
     assert again["png"].is_file()
+
+
+def test_the_cross_fitted_entries_are_chosen_on_every_training_attempt(run_dir: Path) -> None:
+    """NAME@ensemble and NAME@refit share the out-of-fold traces of every training
+    attempt (all 20 of the tiny store, against the single model's validation split) and
+    so their choices; only the deployed detector, judged on verification, differs."""
+    models = json.loads((run_dir / "zoo.json").read_text())["models"]
+    single, ens, refit = (models[f"paper_fcn{d}"] for d in ("", "@ensemble", "@refit"))
+    assert len(ens["validation_attempts"]) == 20 > len(single["validation_attempts"])
+    assert ens["validation_attempts"] == refit["validation_attempts"]
+    assert ens["chosen_on"] == "out_of_fold" and single["chosen_on"] == "validation"
+    assert ens["cv_rule"]["threshold"] == refit["cv_rule"]["threshold"]
+    assert ens["policies"]["stop"]["policy"] == refit["policies"]["stop"]["policy"]
+    versus = json.loads((run_dir / "zoo.json").read_text())["deployed_vs_single"]
+    assert set(versus) == {f"{m}{d}" for m in MODELS for d in ("@ensemble", "@refit")}
+    assert versus["paper_fcn@refit"]["single"] == "paper_fcn"
+    cal = ens["policies"]["stop_cal"]["policy"]["training_calibration"]
+    assert cal["method"] == "auto"
+    assert set(cal["choice_brier_window"]) == {"identity", "temperature", "platt", "isotonic"}
+    assert ens["policies"]["stop_cal"]["policy"]["calibrator"]["method"] == min(
+        cal["choice_brier_window"], key=cal["choice_brier_window"].get
+    )

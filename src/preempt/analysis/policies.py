@@ -8,8 +8,9 @@ Policies beside the paper's fixed rule and the CV-selected (θ, δ) of
   watching). V is the fixed point on the training traces, the durations are the training
   experiment's attempts;
 - the same `stopping` variants on calibrated P(failure) (`calibrated: true`): a
-  calibrator (`preempt.analysis.calibration`, params `zoo.policies.calibration`) fitted
-  on the training traces' windows, then the rule on the calibrated traces. Their commit
+  calibrator (`preempt.analysis.calibration`, params `zoo.policies.calibration`; method
+  `auto` = the candidate of lowest cross-fitted Brier score) fitted on the training
+  traces' windows, then the rule on the calibrated traces. Their commit
   stays the paper's Pos (raw P(success) above the threshold, mapped onto the calibrated
   scale: `commit_on_calibrated`), so a calibrated variant differs from its raw one only
   where the abort band reads the probabilities; each gets its paired difference against
@@ -135,19 +136,98 @@ def is_calibrated(spec: dict[str, Any]) -> bool:
     return bool(spec.get("calibrated", False))
 
 
+#: `zoo.policies.calibration.method` that chooses among the candidates
+AUTO = "auto"
+
+
+class Calibrate:
+    """The calibrated variants' calibrator of the training attempts of weight > 0 (None:
+    all), memoised: every calibrated variant of a model shares each fold's calibrator.
+
+    Params `zoo.policies.calibration`: `method` is one of `calibration.METHODS`, or
+    `auto`: the one of `candidates` with the lowest cross-fitted Brier score
+    (`choose_method`) on those same attempts, with the folds among them, so a fold's
+    choice, like its calibrator, never sees the fold.
+    """
+
+    def __init__(self, ctx: Context, settings: dict[str, Any]) -> None:
+        self.ctx, self.method = ctx, str(settings["method"])
+        self.weighting = str(settings["weighting"])
+        self.candidates = [str(m) for m in settings.get("candidates", [])]
+        if self.method == AUTO and not self.candidates:
+            raise ValueError("zoo.policies.calibration: method auto needs candidates")
+        self._memo: dict[bytes | None, tuple[calibration.Calibrator, dict[str, float]]] = {}
+
+    def __call__(self, weight: np.ndarray | None) -> calibration.Calibrator:
+        return self.fit(weight)[0]
+
+    def fit(self, weight: np.ndarray | None) -> tuple[calibration.Calibrator, dict[str, float]]:
+        """(calibrator, Brier score per candidate; {} for a fixed method)."""
+        key = None if weight is None else np.asarray(weight, dtype=np.float64).tobytes()
+        if key not in self._memo:
+            keep = None if weight is None else np.asarray(weight) > 0
+            method, briers = self.method, {}
+            if method == AUTO:
+                method, briers = choose_method(
+                    self.ctx.val, self.ctx.fold, keep, self.candidates, self.weighting
+                )
+            cal = calibration.fit_traces(self.ctx.val, method, self.weighting, keep)
+            self._memo[key] = (cal, briers)
+        return self._memo[key]
+
+    def out_of_fold(self) -> np.ndarray:
+        """Each training window's P(failure) calibrated by its fold's calibrator."""
+        p = np.asarray(self.ctx.val.probs, dtype=np.float64)[:, 1]
+        window_fold = np.repeat(self.ctx.fold, self.ctx.val.lengths)
+        out = np.full(p.shape, np.nan)
+        for f in np.unique(self.ctx.fold):
+            held = window_fold == f
+            out[held] = self((self.ctx.fold != f).astype(np.float64)).apply(p[held])
+        return out
+
+
+def choose_method(
+    traces: Traces,
+    fold: np.ndarray,
+    keep: np.ndarray | None,
+    candidates: list[str],
+    weighting: str = "attempt",
+) -> tuple[str, dict[str, float]]:
+    """(method, Brier per method) of the candidate with the lowest cross-fitted window
+    Brier score on the attempts `keep` selects (None: all), each of their folds
+    calibrated by a calibrator fitted on their other folds (ties: the first candidate).
+    Brier is a proper score, so it rewards calibration, not only ranking."""
+    index = np.arange(traces.n) if keep is None else np.flatnonzero(keep)
+    sub, sub_fold = traces.subset(index), np.asarray(fold)[index]
+    if np.unique(sub_fold).size < 2:
+        raise ValueError(
+            "zoo.policies.calibration.method auto: choosing within a fold's training attempts "
+            "needs >= 3 folds (zoo.selection.folds, zoo.crossfit.folds), or set a fixed method"
+        )
+    y, w = calibration.window_labels(sub, weighting)
+    briers = {}
+    for method in candidates:
+        p = calibration.cross_calibrate(sub, sub_fold, method, weighting)
+        ok = ~np.isnan(p)
+        briers[method] = calibration.brier(p[ok], y[ok], w[ok])
+    return min(candidates, key=lambda m: briers[m]), briers
+
+
 def stopping_fit(
-    ctx: Context, spec: dict[str, Any], cfg: dict[str, Any]
+    ctx: Context,
+    spec: dict[str, Any],
+    cfg: dict[str, Any],
+    calibrate: Calibrate | None = None,
 ) -> Callable[[np.ndarray | None], StoppingFit]:
     """The fit of one stopping variant on the training attempts of weight > 0 (None:
-    all): a calibrated variant's calibrator sees only those attempts' windows, as its
-    rule sees only their decisions and durations."""
+    all): a calibrated variant's calibrator (`calibrate`, default one from
+    `cfg["calibration"]`) sees only those attempts' windows, as its rule sees only their
+    decisions and durations."""
+    if is_calibrated(spec) and calibrate is None:
+        calibrate = Calibrate(ctx, cfg["calibration"])
 
     def fit(weight: np.ndarray | None) -> StoppingFit:
-        cal = None
-        if is_calibrated(spec):
-            keep = None if weight is None else np.asarray(weight) > 0
-            method, weighting = (str(cfg["calibration"][k]) for k in ("method", "weighting"))
-            cal = calibration.fit_traces(ctx.val, method, weighting, keep)
+        cal = calibrate(weight) if is_calibrated(spec) and calibrate is not None else None
         settings = _settings(ctx, spec, cfg, cal)
         solution = stopping.solve(_read(ctx.val, cal), _durations(ctx, weight), settings, weight)
         return StoppingFit(cal, solution)
@@ -155,12 +235,11 @@ def stopping_fit(
     return fit
 
 
-def _calibration_scores(ctx: Context, cfg: dict[str, Any]) -> dict[str, float]:
+def _calibration_scores(ctx: Context, calibrate: Calibrate) -> dict[str, Any]:
     """Window Brier and ECE of the training traces, raw and calibrated out of fold (each
-    fold by the calibrator its stopping fit uses)."""
-    method, weighting = (str(cfg["calibration"][k]) for k in ("method", "weighting"))
-    p_cal = calibration.cross_calibrate(ctx.val, ctx.fold, method, weighting)
-    y, w = calibration.window_labels(ctx.val, weighting)
+    fold by the calibrator its stopping fit uses), and the method choice's Brier scores."""
+    p_cal = calibrate.out_of_fold()
+    y, w = calibration.window_labels(ctx.val, calibrate.weighting)
     p_raw = ctx.val.probs[:, 1]
     keep = ~np.isnan(p_raw)
     return {
@@ -168,11 +247,16 @@ def _calibration_scores(ctx: Context, cfg: dict[str, Any]) -> dict[str, float]:
         "brier_window_oof": calibration.brier(p_cal[keep], y[keep], w[keep]),
         "ece_window_raw": calibration.ece(p_raw[keep], y[keep], w[keep]),
         "ece_window_oof": calibration.ece(p_cal[keep], y[keep], w[keep]),
+        "method": calibrate.method,
+        "choice_brier_window": calibrate.fit(None)[1] or None,
     }
 
 
-def _stopping(ctx: Context, spec: dict[str, Any], cfg: dict[str, Any]) -> tuple[Any, ...]:
-    final, training, ver = _fitted(ctx, stopping_fit(ctx, spec, cfg), StoppingFit.decide)
+def _stopping(
+    ctx: Context, spec: dict[str, Any], cfg: dict[str, Any], calibrate: Calibrate
+) -> tuple[Any, ...]:
+    fit = stopping_fit(ctx, spec, cfg, calibrate)
+    final, training, ver = _fitted(ctx, fit, StoppingFit.decide)
     sol, cal = final.solution, final.calibrator
     info = {
         **sol.policy.as_dict(),
@@ -183,7 +267,7 @@ def _stopping(ctx: Context, spec: dict[str, Any], cfg: dict[str, Any]) -> tuple[
     }
     if cal is not None:
         info["commit_threshold_raw"] = ctx.commit_threshold if spec["commit"] else None
-        info["training_calibration"] = _calibration_scores(ctx, cfg)
+        info["training_calibration"] = _calibration_scores(ctx, calibrate)
     return info, training, ver
 
 
@@ -237,8 +321,9 @@ def evaluate(
     """
     ver, conf = ctx.ver, ctx.confidence
     fitted: dict[str, tuple[str, Any, dict[str, Any], Decisions]] = {}
+    calibrate = Calibrate(ctx, cfg["calibration"])
     for name, spec in cfg["stopping"].items():
-        info, training, decisions = _stopping(ctx, spec, cfg)
+        info, training, decisions = _stopping(ctx, spec, cfg, calibrate)
         fitted[name] = ("stopping", info, training, decisions)
     info, training, decisions = _timed(ctx, cfg)
     fitted["timed_threshold"] = ("timed_threshold", info, training, decisions)

@@ -225,29 +225,86 @@ def evaluate_model(
     verification_ids: np.ndarray,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Everything the zoo reports about one model (JSON-ready dict, curves included)."""
-    zoo = config.section(params, "zoo")
-    sel = zoo["selection"]
-    rule = DecisionRule.from_params(
-        config.section(params, "detect"), window=int(params["data"]["window"])
-    )
-    time_source = str(config.section(params, "stats", "time_source"))
-    dt = float(config.section(params, "data", "sample_period_s"))
-    period = int(getattr(scorer, "decision_period", 1))
-    thresholds, offsets, skipped = _axes(sel, rule.threshold, period)
-    seed, folds = int(sel["seed"]), int(sel["folds"])
-
+    """Everything the zoo reports about one model, its rules chosen on the validation
+    split it was trained with (JSON-ready dict, curves included)."""
+    zoo, rule = config.section(params, "zoo"), _rule(params)
+    time_source, dt = _timing(params)
     t0 = time.perf_counter()
     val_ids = validation_ids(store, params)
     val_success = store.attempts.loc[val_ids, "success"].to_numpy(dtype=bool)
-    val_ids = subsample(val_ids, val_success, zoo["max_attempts"], seed)
+    val_ids = subsample(val_ids, val_success, zoo["max_attempts"], int(zoo["selection"]["seed"]))
     val = build_traces(store, val_ids, scorer, rule, time_source, dt, progress)
     ver = build_traces(store, verification_ids, scorer, rule, time_source, dt, progress)
-    t_traces = time.perf_counter() - t0
+    fold = cv_folds(
+        val.success, min(int(zoo["selection"]["folds"]), val.n), int(zoo["selection"]["seed"])
+    )
+    header = {"model": name, "deployed": "single", "chosen_on": "validation"}
+    period = int(getattr(scorer, "decision_period", 1))
+    return evaluate_traces(header, val, ver, fold, period, store, params, time.perf_counter() - t0)
+
+
+def evaluate_crossfit(
+    name: str,
+    deployed: str,
+    out_of_fold: Any,
+    scorer: Any,
+    store: Any,
+    params: dict[str, Any],
+    verification_ids: np.ndarray,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """The zoo's entry for a cross-fitted model (`preempt.training.crossfit`): rules,
+    policies and calibration chosen on the out-of-fold traces of every training attempt
+    (`out_of_fold`, an `analysis.oof.OutOfFold`, with its folds), judged once on the
+    verification attempts by `scorer`, the deployed detector (`deployed`: the fold
+    `ensemble` or the `refit` on all attempts). Entry name NAME@DEPLOYED."""
+    rule = _rule(params)
+    time_source, dt = _timing(params)
+    t0 = time.perf_counter()
+    ver = build_traces(store, verification_ids, scorer, rule, time_source, dt, progress)
+    header = {
+        "model": f"{name}@{deployed}",
+        "base_model": name,
+        "deployed": deployed,
+        "chosen_on": "out_of_fold",
+    }
+    period = int(getattr(scorer, "decision_period", 1))
+    val, fold = out_of_fold.traces, np.asarray(out_of_fold.fold, dtype=np.int64)
+    return evaluate_traces(header, val, ver, fold, period, store, params, time.perf_counter() - t0)
+
+
+def _rule(params: dict[str, Any]) -> DecisionRule:
+    return DecisionRule.from_params(
+        config.section(params, "detect"), window=int(params["data"]["window"])
+    )
+
+
+def _timing(params: dict[str, Any]) -> tuple[str, float]:
+    """(stats.time_source, data.sample_period_s)."""
+    time_source = str(config.section(params, "stats", "time_source"))
+    return time_source, float(config.section(params, "data", "sample_period_s"))
+
+
+def evaluate_traces(
+    header: dict[str, Any],
+    val: Traces,
+    ver: Traces,
+    fold: np.ndarray,
+    period: int,
+    store: Any,
+    params: dict[str, Any],
+    traces_s: float,
+) -> dict[str, Any]:
+    """One zoo entry from its training traces `val` (with each attempt's policy fold) and
+    verification traces `ver`: the paper's rule, the CV rule, every policy, the curves."""
+    sel, rule = config.section(params, "zoo", "selection"), _rule(params)
+    name = str(header["model"])
+    thresholds, offsets, skipped = _axes(sel, rule.threshold, period)
+    seed, folds = int(sel["seed"]), min(int(sel["folds"]), val.n)
 
     t1 = time.perf_counter()
     g_val = crossing_grid(val, thresholds, offsets, rule.inclusive)
-    chosen = cross_validate(g_val, val.success, val.duration_s, min(folds, val.n), seed)
+    chosen = cross_validate(g_val, val.success, val.duration_s, folds, seed)
     g_ver = crossing_grid(ver, thresholds, offsets, rule.inclusive)
     t_select = time.perf_counter() - t1
 
@@ -255,38 +312,35 @@ def evaluate_model(
     d_cv = int(np.flatnonzero(offsets == chosen.start_offset_samples)[0])
     t_cv = int(np.flatnonzero(thresholds == chosen.threshold)[0])
     surface_ver = grid_makespan(g_ver.code, g_ver.time_s, ver.success, ver.duration_s)
-    paper_val = cell_report(g_val, val, d_paper, t_paper)
     paper_ver = cell_report(g_ver, ver, d_paper, t_paper)
-    cv_ver = cell_report(g_ver, ver, d_cv, t_cv)
     out = {
-        "model": name,
+        **header,
         "decision_period": period,
         "start_offsets_skipped": [int(o) for o in skipped],
-        "validation_attempts": [int(i) for i in val_ids],
+        "validation_attempts": [int(i) for i in val.attempt_ids],
         "verification_attempts": int(ver.n),
         "windows": {"validation": int(val.probs.shape[0]), "verification": int(ver.probs.shape[0])},
-        "wall_s": {"traces": t_traces, "selection": t_select},
+        "wall_s": {"traces": traces_s, "selection": t_select},
         "paper_rule": {
             "threshold": float(rule.threshold),
             "start_offset_samples": 0,
-            "training_validation": paper_val,
+            "training_validation": cell_report(g_val, val, d_paper, t_paper),
             "verification": paper_ver,
         },
         "cv_rule": {
             **chosen.as_dict(),
             "training_validation": cell_report(g_val, val, d_cv, t_cv),
-            "verification": cv_ver,
+            "verification": cell_report(g_ver, ver, d_cv, t_cv),
         },
-        "curves": _curves(g_val, val, surface_ver, chosen.surface_s, min(folds, val.n), seed),
+        "curves": _curves(g_val, val, surface_ver, chosen.surface_s, folds, seed),
     }
     t2 = time.perf_counter()
-    fold = cv_folds(val.success, min(folds, val.n), seed)
     ctx = _policy_context(store, params, val, ver, fold, float(rule.threshold))
     fixed = {
         "paper_rule": (g_ver.code[d_paper, t_paper], g_ver.time_s[d_paper, t_paper]),
         "cv_rule": (g_ver.code[d_cv, t_cv], g_ver.time_s[d_cv, t_cv]),
     }
-    _add_policies(out, ctx, zoo["policies"], fixed)
+    _add_policies(out, ctx, config.section(params, "zoo", "policies"), fixed)
     out["wall_s"]["policies"] = time.perf_counter() - t2
     _check_grid(name, surface_ver[d_paper, t_paper], paper_ver["eq1"]["derived_step1_s"])
     assert argmin_cell(chosen.surface_s) == (d_cv, t_cv)
@@ -338,6 +392,42 @@ def _row_entries(
     return [(r, by_model[r["model"]]) for r in rows]
 
 
+def _choice(
+    rows: list[dict[str, Any]], entries: list[dict[str, Any]]
+) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """The (row, entry) pairs the best detector is chosen among: those scored on the
+    out-of-fold traces of every training attempt where the zoo has any (a score on the
+    out-of-fold attempts and one on a validation split are on different attempts, not
+    comparable), else every row."""
+    pairs = _row_entries(rows, entries)
+    return [(r, e) for r, e in pairs if e.get("chosen_on") == "out_of_fold"] or pairs
+
+
+def _versus_single(
+    entries: list[dict[str, Any]], draws: dict[str, dict[str, Any]], zoo: dict[str, Any]
+) -> dict[str, Any]:
+    """Each cross-fitted entry's paper rule against its single model's paper rule, paired
+    on the same verification replicates: what the deployed detector itself changes."""
+    conf = float(zoo["policies"]["bootstrap"]["confidence"])
+    return {
+        e["model"]: {
+            "single": e["base_model"],
+            "rule": "paper_rule",
+            **intervals.paired(
+                draws[e["model"]]["paper_rule"], draws[e["base_model"]]["paper_rule"], conf
+            ),
+        }
+        for e in entries
+        if e.get("base_model") in draws
+    }
+
+
+def _oof_attempts(entries: list[dict[str, Any]]) -> int | None:
+    """The out-of-fold attempts the cross-fitted entries were scored on (None: none)."""
+    sizes = {len(e["validation_attempts"]) for e in entries if e.get("chosen_on") == "out_of_fold"}
+    return max(sizes) if sizes else None
+
+
 def _versus_paper(
     best: dict[str, Any] | None, draws: dict[str, dict[str, Any]], zoo: dict[str, Any]
 ) -> dict[str, Any] | None:
@@ -362,16 +452,18 @@ def summarize(
     zoo = config.section(params, "zoo")
     draws = {e["model"]: e.pop("_draws") for e in entries}
     rows = table_rows(entries)
-    best = best_of(rows)
+    choice = _choice(rows, entries)
+    best = best_of([r for r, _ in choice])
     stopping_rows = [
-        r
-        for r, e in _row_entries(rows, entries)
-        if e.get("policies", {}).get(r["rule"], {}).get("kind") == "stopping"
+        r for r, e in choice if e.get("policies", {}).get(r["rule"], {}).get("kind") == "stopping"
     ]
+    single = [e for e in entries if e.get("chosen_on") != "out_of_fold"]
     summary = {
         "reference": zoo["reference"],
         "selection": {
-            "validation_attempts": len(entries[0]["validation_attempts"]) if entries else 0,
+            "chosen_on": choice[0][1].get("chosen_on", "validation") if choice else None,
+            "validation_attempts": len(single[0]["validation_attempts"]) if single else 0,
+            "out_of_fold_attempts": _oof_attempts(entries),
             "verification_attempts": n_verification,
             "folds": int(zoo["selection"]["folds"]),
             "seed": int(zoo["selection"]["seed"]),
@@ -380,6 +472,7 @@ def summarize(
         "measured_preemptive_s": measured_preemptive_s,
         "best": best,
         "best_vs_paper_rule": _versus_paper(best, draws, zoo),
+        "deployed_vs_single": _versus_single(entries, draws, zoo),
         "stopping_best": best_of(stopping_rows),
     }
     metrics = {

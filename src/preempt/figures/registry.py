@@ -62,6 +62,8 @@ _OURS = Figure(
     width="single",
 )
 _RENDER = Figure("sequence", params=("sim", "seed"))
+#: the zoo models cross-fitted beside paper_fcn (dvc.yaml's crossfit foreach)
+_CROSSFIT_OTHERS = ("khanna_fcn", "gru", "transformer", "minirocket")
 
 #: figure name (= its stage, = its files' stem) -> how it is drawn; paper order, then ours
 FIGURES: Mapping[str, Figure] = MappingProxyType(
@@ -105,7 +107,13 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
                 "detect": "metrics/detect.json",
             },
         ),
-        "fig_calibration": Figure("calibration", {"crossfit": "metrics/crossfit/paper_fcn.json"}),
+        "fig_calibration": Figure(
+            "calibration",
+            {
+                "crossfit": "metrics/crossfit/paper_fcn.json",
+                **{f"crossfit_{m}": f"metrics/crossfit/{m}.json" for m in _CROSSFIT_OTHERS},
+            },
+        ),
         "fig_model_vs_experiment": Figure("model_vs_experiment", {"detect": "metrics/detect.json"}),
         "fig_eq1_erratum": Figure(
             "erratum", {"sweep": "metrics/makespan_sweep.csv"}, width="single"

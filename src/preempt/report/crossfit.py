@@ -168,10 +168,50 @@ def _section(summary: dict[str, Any], params: dict[str, Any]) -> Section:
     )
 
 
+def others(metrics: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every cross-fit's metrics: KEY first, then each `KEY_NAME` input in input order."""
+    return [metrics[KEY]] + [v for k, v in metrics.items() if k.startswith(f"{KEY}_")]
+
+
+def _model_line(summary: dict[str, Any]) -> str:
+    """One model's row of the comparison: AUCs, wall time, cross-fitted window Brier per
+    method and the method with the lowest."""
+    cal, auc = summary["calibration"], summary["oof"]
+    brier = {m: cal[m]["cross_fitted"]["window"]["brier"] for m in methods(cal)}
+    ece = {m: cal[m]["cross_fitted"]["window"]["ece"] for m in methods(cal)}
+    best = min(brier, key=lambda m: brier[m])
+    cells = " | ".join(f"{_s(brier[m], '.3f')} / {_s(ece[m], '.3f')}" for m in brier)
+    return (
+        f"| {summary['model']} | {summary['attempts']} | {summary['wall_s']['total'] / 60:.0f} | "
+        f"{_s(auc['window_auc'], '.3f')} | {_s(auc['attempt_auc'], '.3f')} | {cells} | "
+        f"{ROW_NAME.get(best, best)} |"
+    )
+
+
+def _comparison(summaries: list[dict[str, Any]]) -> Section:
+    """The cross-fits of every zoo model side by side (what the zoo's choice reads)."""
+    names = methods(summaries[0]["calibration"])
+    head = " | ".join(f"{ROW_NAME.get(m, m)} Brier / ECE" for m in names)
+    lines = [
+        "Every zoo model cross-fitted as the zoo trains it (stage crossfit@NAME): out-of-fold "
+        "AUC and, per calibration method, the cross-fitted window Brier score / ECE "
+        f"({summaries[0]['calibration']['weighting']} weighting). The zoo's NAME@ensemble and "
+        "NAME@refit rows choose their rules, policies and calibration on these traces.",
+        "",
+        f"| model | attempts | wall (min) | window AUC | attempt AUC | {head} | lowest Brier |",
+        "|---|---|---|---|---|" + "---|" * len(names) + "---|",
+        *(_model_line(s) for s in summaries),
+    ]
+    return Section("Cross-fits of every zoo model", "\n".join(lines))
+
+
 def fragment(metrics: dict[str, Any], params: dict[str, Any]) -> Fragment:
-    """The coverage row, the window-level score rows and the section."""
-    summary = metrics[KEY]
+    """The coverage row, the window-level score rows and the section of the reference
+    cross-fit (input KEY); with more cross-fits (inputs KEY_NAME) a comparison of all."""
+    summary, every = metrics[KEY], others(metrics)
+    sections = [_section(summary, params)]
+    if len(every) > 1:
+        sections.append(_comparison(every))
     return Fragment(
-        rows=[_attempt_row(summary, params), *_score_rows(summary, params)],
-        sections=[_section(summary, params)],
+        rows=[_attempt_row(summary, params), *_score_rows(summary, params)], sections=sections
     )

@@ -37,6 +37,13 @@ def _ci(lo: float | None, hi: float | None) -> str:
 
 def _protocol(summary: dict[str, Any]) -> str:
     sel = summary["selection"]
+    if sel.get("chosen_on") == "out_of_fold":
+        return (
+            "chosen on the training experiment only (the out-of-fold traces of "
+            f"{sel['out_of_fold_attempts']} training attempts from the cross-fit, "
+            f"{sel['folds']}-fold CV of Eq. 1 derived, unit step; among the cross-fitted "
+            "detectors, the fold ensemble @ensemble and the refit @refit)"
+        )
     return (
         f"chosen on the training experiment only ({sel['validation_attempts']} held-out "
         f"validation attempts, {sel['folds']}-fold CV of Eq. 1 derived, unit step)"
@@ -234,7 +241,28 @@ def _findings(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[str]:
             "inequality, optimal only for a single abort-or-run-on decision (docs/stopping.md)."
         )
     calibrated = _calibration_finding(summary)
-    return lines + ([calibrated] if calibrated else [])
+    deployed = _deployed_finding(summary)
+    return lines + [x for x in (calibrated, deployed) if x]
+
+
+def _deployed_finding(summary: dict[str, Any]) -> str | None:
+    """The cross-fitted detectors against their single models, paper rule on both (None
+    in metrics without them)."""
+    versus = summary.get("deployed_vs_single") or {}
+    if not versus:
+        return None
+    parts = [
+        f"{name} {_verdict(d['eq1']['value_s'], *d['eq1']['ci_s'])}"
+        for name, d in versus.items()
+        if d["eq1"]["value_s"] is not None
+    ]
+    return (
+        "The deployed cross-fitted detectors against their single zoo_train model, both "
+        "with the paper's rule (paired Eq. 1 on the same verification episodes; what "
+        "the fold ensemble or the refit itself changes, before any choice): "
+        + "; ".join(parts)
+        + "."
+    )
 
 
 def _policy(summary: dict[str, Any], model: str, rule: str) -> dict[str, Any]:
@@ -257,7 +285,16 @@ def _calibration_finding(summary: dict[str, Any]) -> str | None:
     twins = _twins(summary)
     if not twins:
         return None
-    method = twins[0][2]["policy"]["calibrator"]["method"]
+    chosen = {m: p["policy"]["calibrator"]["method"] for m, _, p, _ in twins}
+    auto = any(p["policy"]["training_calibration"].get("method") == "auto" for *_, p, _ in twins)
+    how = (
+        "the candidate with the lowest cross-fitted Brier score on each model's training "
+        "traces, a fold's choice and calibrator made without its fold; chosen: "
+        + ", ".join(f"{m} {c}" for m, c in chosen.items())
+        if auto
+        else f"{twins[0][2]['policy']['calibrator']['method']} calibration fitted on each "
+        "model's training traces, a fold's calibrator without its fold"
+    )
     ece = {m: p["policy"]["training_calibration"] for m, _, p, _ in twins}
     ece_pairs = [(c["ece_window_oof"], c["ece_window_raw"]) for c in ece.values()]
     ece_pairs = [(a, b) for a, b in ece_pairs if None not in (a, b)]
@@ -273,8 +310,7 @@ def _calibration_finding(summary: dict[str, Any]) -> str | None:
     faster = [who for who, (_, hi) in ends if hi < 0]
     slower = [who for who, (lo, _) in ends if lo > 0]
     return (
-        f"Calibrated variants (`_cal`: {method} calibration fitted on each model's training "
-        "traces, a fold's calibrator without its fold, the final one applied once to "
+        f"Calibrated variants (`_cal`: {how}; the final one applied once to "
         f"verification): the out-of-fold window ECE on training is lower than raw for "
         f"{lower_ece} of {len(ece_pairs)} models; {lower_cv} of {len(scored)} calibrated "
         "variants score lower on training CV than their raw twin. Against the raw twin on the "
@@ -287,6 +323,28 @@ def _calibration_finding(summary: dict[str, Any]) -> str | None:
     )
 
 
+def _crossfit_lines(summary: dict[str, Any]) -> list[str]:
+    """The cross-fitted rows' protocol (none in metrics without them)."""
+    n = summary["selection"].get("out_of_fold_attempts")
+    if not n:
+        return []
+    return [
+        "",
+        f"Rows NAME@ensemble and NAME@refit: the same rules, policies and calibration "
+        f"chosen on the out-of-fold traces of {n} training attempts (stage crossfit@NAME: "
+        "each attempt scored by the fold model that never saw it), then judged once with "
+        "the fold ensemble (mean P of the fold models) or the refit. The refit trains as "
+        "zoo_train does, on every training attempt but the same seeded validation split "
+        "it keeps for its checkpoint, so with an empty zoo.crossfit.budget it is the single "
+        "model itself: NAME@refit is NAME with its rules chosen on the out-of-fold traces "
+        "instead of its validation split. Their "
+        "training score is on those attempts, not on a validation split, so the best "
+        "detector is chosen among these rows only; their Δ is against their own "
+        "paper rule. The `_cal` rows' calibrator is the candidate with the lowest "
+        "cross-fitted Brier score on the training traces, a fold's choice made without it.",
+    ]
+
+
 def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
     """The per-model table, with the protocol in words."""
     lines = [
@@ -297,6 +355,7 @@ def _section(summary: dict[str, Any], rows: list[dict[str, Any]]) -> Section:
         "estimate (CV rule) or validation makespan (paper rule, nothing chosen). The "
         f"authors' detector measured {_s(summary['measured_preemptive_s'], '.2f')} s in the "
         "preemptive experiment.",
+        *_crossfit_lines(summary),
         "",
         "| model | rule | θ | start | period | training score (s) | verification Eq. 1 (s)"
         " | Eq. 1 95 % | replay (s) | replay 95 % | Δ Eq. 1 vs paper rule (s) | Δ 95 % "

@@ -119,6 +119,8 @@ def run(args: argparse.Namespace) -> int:
         eff, store, int(settings["folds"]), int(settings["seed"]), settings["max_attempts"]
     )
     io.check_output_files(args.traces, args.metrics)
+    # dvc.yaml's persist output: MiniRocket writes no checkpoint, yet the folder must exist
+    args.work_dir.mkdir(parents=True, exist_ok=True)
     with io.output_dirs(args.out, force=args.force):  # refused before, not after, training
         result = crossfit.cross_fit(
             eff,

@@ -3,10 +3,13 @@
 Per model (params `zoo.models`, each from `--zoo-dir`/NAME, stage `zoo_train@NAME`; the
 paired reference is `zoo.reference` with the paper's rule): the paper's rule and the rule
 chosen by cross-validated Eq. 1 makespan on the training experiment's validation split
-(`preempt.analysis.zoo`), each reported once on the reactive verification set. The best
-detector is chosen by its training score only (the CV estimate for a selected rule, the
-validation makespan for the paper's fixed rule); the verification set never takes part
-in a choice.
+(`preempt.analysis.zoo`), each reported once on the reactive verification set. With
+`--crossfit-dir`/`--crossfit-traces` (stage crossfit@NAME), each model's cross-fit joins
+as NAME@ensemble (the fold ensemble) and NAME@refit (params `zoo.deployed`): rules,
+policies and calibration chosen on the out-of-fold traces of every training attempt.
+The best detector is chosen by its training score only (the CV estimate for a selected
+rule, the training makespan for the paper's fixed rule), among the cross-fitted entries
+where there are any; the verification set never takes part in a choice.
 
 Writes `--out` (per model and rule: confusion, MTN/MTP, Eq. 1 on both sets), `--table`
 (CSV, one row per model and rule) and `--curves` (makespan against threshold, for
@@ -15,6 +18,7 @@ fig_threshold). The report stage turns the metrics into rows (`preempt.report.zo
 Example:
   preempt zoo --store data/store --params params.yaml --zoo-dir models_zoo \\
       --experiment-stats metrics/experiment_stats.json \\
+      --crossfit-dir models_crossfit --crossfit-traces metrics/crossfit \\
       --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
 """
 
@@ -23,17 +27,21 @@ from __future__ import annotations
 import argparse
 import logging
 import time
+from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
 from preempt import config, io
+from preempt.analysis import oof
 from preempt.analysis.measured import measured_preemptive, read_stats
-from preempt.analysis.zoo import evaluate_model, summarize, verification_ids
+from preempt.analysis.zoo import evaluate_crossfit, evaluate_model, summarize, verification_ids
 from preempt.analysis.zoo_table import CSV_COLUMNS
 from preempt.data.store import Store
 from preempt.detect.scorer import load_scorer
+from preempt.errors import UserError
 from preempt.stages import add_paths
+from preempt.training import crossfit
 from preempt.training.zoo_params import model_params
 
 log = logging.getLogger(__name__)
@@ -50,6 +58,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             "--table": "CSV table to write",
             "--curves": "fig_threshold's data (JSON) to write",
         },
+    )
+    parser.add_argument(
+        "--crossfit-dir",
+        type=Path,
+        default=None,
+        help="the crossfit exports (NAME/fold_K, NAME/refit); with --crossfit-traces, each "
+        "model's deployed cross-fits (params zoo.deployed) join the zoo",
+    )
+    parser.add_argument(
+        "--crossfit-traces",
+        type=Path,
+        default=None,
+        help="the folder of the crossfit stage's out-of-fold traces (NAME_oof.npz)",
     )
     parser.add_argument(
         "--models", nargs="*", default=None, help="only these zoo models (default zoo.models)"
@@ -70,13 +91,58 @@ def _evaluate(
     return entry
 
 
+def _crossfit_scorer(root: Path, deployed: str, folds: int) -> Any:
+    """The deployed detector of a crossfit export: the fold ensemble or the refit."""
+    if deployed == "ensemble":
+        return crossfit.load_ensemble(root, folds)
+    if deployed == "refit":
+        if not (root / crossfit.REFIT_DIR).is_dir():
+            raise UserError(
+                f"{root}: no refit/ (set zoo.crossfit.refit: true or drop refit from zoo.deployed)"
+            )
+        return load_scorer(root / crossfit.REFIT_DIR)
+    raise UserError(f"zoo.deployed: {deployed!r}, expected ensemble or refit")
+
+
+def _cross_fitted(
+    name: str, params: dict[str, Any], store: Store, ver_ids: Any, args: argparse.Namespace
+) -> list[dict[str, Any]]:
+    """NAME's entries for every deployed cross-fit (none without --crossfit-dir)."""
+    if args.crossfit_dir is None or args.crossfit_traces is None:
+        return []
+    traces_path = args.crossfit_traces / f"{name}_oof.npz"
+    try:
+        out_of_fold = oof.load(traces_path)
+    except (OSError, ValueError) as err:
+        raise UserError(f"{traces_path}: {err}; run `dvc repro crossfit@{name}`") from err
+    eff, entries = model_params(params, name), []
+    for deployed in config.section(params, "zoo", "deployed"):
+        t0 = time.perf_counter()
+        root = args.crossfit_dir / name
+        scorer = _crossfit_scorer(root, str(deployed), int(out_of_fold.header["folds"]))
+        entry = evaluate_crossfit(
+            name, str(deployed), out_of_fold, scorer, store, eff, ver_ids, not args.no_progress
+        )
+        entry["source"] = str(root)
+        entry["wall_s"]["total"] = time.perf_counter() - t0
+        entries.append(entry)
+    return entries
+
+
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     names = list(args.models) if args.models else list(config.section(params, "zoo", "models"))
     store = Store.load(args.store)
     ver_ids = verification_ids(store, params)
     measured = measured_preemptive(read_stats(args.experiment_stats), str(args.experiment_stats))
-    entries = [_evaluate(name, params, store, ver_ids, args) for name in names]
+    entries = [
+        entry
+        for name in names
+        for entry in [
+            _evaluate(name, params, store, ver_ids, args),
+            *_cross_fitted(name, params, store, ver_ids, args),
+        ]
+    ]
     metrics, curves, rows = summarize(entries, params, int(ver_ids.size), measured)
     io.write_json(args.out, metrics)
     io.write_json(args.curves, curves)
