@@ -90,7 +90,11 @@ def test_zoo_outputs(run_dir: Path) -> None:
     scored = [
         float(r["training_score_s"]) for r in rows if r["training_score_s"] and "@" in r["model"]
     ]
-    assert metrics["best"]["training_score_s"] == pytest.approx(min(scored))
+    choice = metrics["choice"]
+    assert choice["candidate"]["score_s"] == pytest.approx(min(scored))
+    best = (metrics["best"]["model"], metrics["best"]["rule"])
+    candidate = (choice["candidate"]["model"], choice["candidate"]["rule"])
+    assert best == (candidate if choice["kept"] else ("paper_fcn@ensemble", "paper"))
     assert "@" in metrics["best"]["model"]
     assert metrics["selection"]["chosen_on"] == "out_of_fold"
     frag = report.fragment({"zoo": metrics}, {})
@@ -111,6 +115,9 @@ def test_zoo_outputs(run_dir: Path) -> None:
     assert "paper_fcn@ensemble" in text and "The deployed cross-fitted detectors" in text
     best_note = next(r.note for r in frag.rows if r.id == "best_detector")
     assert "out-of-fold traces of 20 training attempts" in best_note
+    assert "paired training difference against paper_fcn@ensemble" in best_note or (
+        metrics["choice"]["training_vs_reference"] is None
+    )
     # an interval's upper end may be infinite on 8 verification attempts (replicates in
     # which no success ends an episode, written as null); every other row is a number
     for r in frag.rows:

@@ -57,6 +57,8 @@ class Context:
     dt_s: float
     weights: np.ndarray  # (B, n_ver) episode bootstrap of the verification attempts
     confidence: float
+    # (B, n_val) bootstrap of the training attempts: intervals of the out-of-fold scores
+    train_weights: np.ndarray | None = None
 
 
 def report(traces: Traces, code: np.ndarray, time_s: np.ndarray) -> dict[str, Any]:
@@ -78,13 +80,16 @@ def _fitted(
     fit: Callable[[np.ndarray | None], Any],
     apply: Callable[[Any, Traces], Decisions],
 ) -> tuple[Any, dict[str, Any], Decisions]:
-    """(final policy, training numbers, verification decisions) of one policy family."""
+    """(final policy, training numbers, verification decisions) of one policy family;
+    the pooled out-of-fold decisions ride along as training["_oof"] (`evaluate` takes
+    them out)."""
     oof = stopping.out_of_fold(ctx.val, ctx.fold, lambda w: apply(fit(w), ctx.val))
     final = fit(None)
     training = {
         "cv_makespan_s": stopping.makespan(*oof, ctx.val, None, "eq1"),
         "cv_renewal_s": stopping.makespan(*oof, ctx.val, None, "renewal"),
         "training_validation": report(ctx.val, *apply(final, ctx.val)),
+        "_oof": oof,
     }
     return final, training, apply(final, ctx.ver)
 
@@ -310,14 +315,19 @@ def _versus_twins(
 
 
 def evaluate(
-    ctx: Context, cfg: dict[str, Any], fixed: dict[str, Decisions]
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, intervals.Draws]]:
-    """(entries by policy name, intervals of the fixed rules, bootstrap draws by rule
-    name) for one model.
+    ctx: Context,
+    cfg: dict[str, Any],
+    fixed: dict[str, Decisions],
+    fixed_training: dict[str, Decisions] | None = None,
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, intervals.Draws], dict[str, Any]]:
+    """(entries by policy name, intervals of the fixed rules, verification bootstrap
+    draws by rule name, training bootstrap draws of the out-of-fold decisions by rule
+    name ({} without `ctx.train_weights`)) for one model.
 
     `fixed`: verification decisions of the grid rules (keys "paper_rule", "cv_rule"):
     they get intervals too, and "paper_rule" is the reference of every paired difference
-    (a calibrated stopping variant also has one against its raw twin).
+    (a calibrated stopping variant also has one against its raw twin);
+    `fixed_training`: their out-of-fold decisions on the training traces.
     """
     ver, conf = ctx.ver, ctx.confidence
     fitted: dict[str, tuple[str, Any, dict[str, Any], Decisions]] = {}
@@ -328,6 +338,8 @@ def evaluate(
     info, training, decisions = _timed(ctx, cfg)
     fitted["timed_threshold"] = ("timed_threshold", info, training, decisions)
 
+    oof = {**(fixed_training or {}), **{k: v[2].pop("_oof") for k, v in fitted.items()}}
+    train_draws = _training_draws(ctx, oof)
     decisions_by_rule = {**fixed, **{k: v[3] for k, v in fitted.items()}}
     draws = {
         name: intervals.draws(ctx.weights, ver.success, code, time, ver.duration_s)
@@ -349,4 +361,15 @@ def evaluate(
         }
         for name, (kind, info, training, _) in fitted.items()
     }
-    return entries, {name: verdicts[name] for name in fixed}, draws
+    return entries, {name: verdicts[name] for name in fixed}, draws, train_draws
+
+
+def _training_draws(ctx: Context, oof: dict[str, Decisions]) -> dict[str, intervals.Draws]:
+    """Bootstrap draws of each rule's out-of-fold decisions on the training traces."""
+    if ctx.train_weights is None:
+        return {}
+    val = ctx.val
+    return {
+        name: intervals.draws(ctx.train_weights, val.success, code, time, val.duration_s)
+        for name, (code, time) in oof.items()
+    }

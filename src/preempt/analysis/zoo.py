@@ -214,6 +214,11 @@ def _policy_context(
             int(config.section(params, "zoo", "selection", "seed")),
         ),
         confidence=float(boot["confidence"]),
+        # each training attempt its own cluster; the same draws for every entry with the
+        # same training attempts, so their out-of-fold scores can be paired
+        train_weights=intervals.weights(
+            np.arange(val.n), int(boot["replicates"]), int(config.section(params, "seed"))
+        ),
     )
 
 
@@ -340,7 +345,11 @@ def evaluate_traces(
         "paper_rule": (g_ver.code[d_paper, t_paper], g_ver.time_s[d_paper, t_paper]),
         "cv_rule": (g_ver.code[d_cv, t_cv], g_ver.time_s[d_cv, t_cv]),
     }
-    _add_policies(out, ctx, config.section(params, "zoo", "policies"), fixed)
+    training = {
+        "paper_rule": (g_val.code[d_paper, t_paper], g_val.time_s[d_paper, t_paper]),
+        "cv_rule": cv_rule_decisions(g_val, val, folds, seed, chosen.cv_makespan_s),
+    }
+    _add_policies(out, ctx, config.section(params, "zoo", "policies"), fixed, training)
     out["wall_s"]["policies"] = time.perf_counter() - t2
     _check_grid(name, surface_ver[d_paper, t_paper], paper_ver["eq1"]["derived_step1_s"])
     assert argmin_cell(chosen.surface_s) == (d_cv, t_cv)
@@ -348,11 +357,38 @@ def evaluate_traces(
     return out
 
 
+def cv_rule_decisions(
+    grid: Grid, traces: Traces, folds: int, seed: int, cv_makespan_s: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """The CV rule's pooled out-of-fold decisions on `traces` (`select.cross_validate`
+    scores them but does not return them): each fold decided by the cell chosen on the
+    others. Checked against the CV estimate they must reproduce."""
+    s = np.asarray(traces.success, dtype=bool)
+    fold = cv_folds(s, folds, seed)
+    code, when = np.zeros(s.size, dtype=np.int8), np.full(s.size, np.nan)
+    for f in range(folds):
+        held = fold == f
+        weight = (~held).astype(float)
+        d, t = argmin_cell(grid_makespan(grid.code, grid.time_s, s, traces.duration_s, weight))
+        code[held], when[held] = grid.code[d, t, held], grid.time_s[d, t, held]
+    value = grid_makespan(code[None], when[None], s, traces.duration_s)[0]
+    if cv_makespan_s is not None and not np.isclose(value, cv_makespan_s):
+        raise AssertionError(f"CV decisions give {value} s, the CV estimate {cv_makespan_s} s")
+    return code, when
+
+
 def _add_policies(
-    out: dict[str, Any], ctx: Any, settings: Any, fixed: dict[str, tuple[Any, Any]]
+    out: dict[str, Any],
+    ctx: Any,
+    settings: Any,
+    fixed: dict[str, tuple[Any, Any]],
+    training: dict[str, tuple[Any, Any]],
 ) -> None:
-    """Every policy of `settings` into `out`; the fixed rules' verification intervals."""
-    out["policies"], fixed_intervals, out["_draws"] = policies.evaluate(ctx, settings, fixed)
+    """Every policy of `settings` into `out`; the fixed rules' verification intervals;
+    the bootstrap draws (verification and training) for the stage's paired choices."""
+    out["policies"], fixed_intervals, out["_draws"], out["_train_draws"] = policies.evaluate(
+        ctx, settings, fixed, training
+    )
     for key, value in fixed_intervals.items():
         out[key]["verification_intervals"] = value
 
@@ -403,6 +439,44 @@ def _choice(
     return [(r, e) for r, e in pairs if e.get("chosen_on") == "out_of_fold"] or pairs
 
 
+def _rule_key(rule: str) -> str:
+    """A table row's rule name as its entry's key."""
+    return {"paper": "paper_rule", "cv": "cv_rule"}.get(rule, rule)
+
+
+def _guarded(
+    candidate: dict[str, Any] | None,
+    choice: list[tuple[dict[str, Any], dict[str, Any]]],
+    train_draws: dict[str, dict[str, Any]],
+    zoo: dict[str, Any],
+) -> tuple[dict[str, Any] | None, dict[str, Any] | None]:
+    """(best row, how it was chosen): the row of lowest training score, kept only if its
+    paired training difference (the same training attempts, bootstrapped) against the
+    reference row, `zoo.reference`'s paper rule among the choice's entries (its
+    @ensemble where cross-fitted), has an interval below 0; otherwise the reference row.
+    The lowest of some 45 noisy scores is not a ranking without an interval."""
+    pairs = {(r["model"], r["rule"]): (r, e) for r, e in choice}
+    names = (f"{zoo['reference']}@ensemble", str(zoo["reference"]))
+    ref = next(((m, "paper") for m in names if (m, "paper") in pairs), None)
+    if candidate is None or ref is None:
+        return candidate, None
+    (ref_row, ref_entry), cand = pairs[ref], (candidate["model"], candidate["rule"])
+    info: dict[str, Any] = {
+        "candidate": {"model": cand[0], "rule": cand[1], "score_s": candidate["training_score_s"]},
+        "reference": {"model": ref[0], "rule": "paper"},
+        "training_vs_reference": None,
+    }
+    if cand == ref or pairs[cand][1]["validation_attempts"] != ref_entry["validation_attempts"]:
+        return candidate, {**info, "kept": True}  # nothing to pair it with
+    conf = float(zoo["policies"]["bootstrap"]["confidence"])
+    diff = intervals.paired(
+        train_draws[cand[0]][_rule_key(cand[1])], train_draws[ref[0]]["paper_rule"], conf
+    )
+    high = diff["eq1"]["ci_s"][1]
+    kept = high is not None and high < 0
+    return (candidate if kept else ref_row), {**info, "training_vs_reference": diff, "kept": kept}
+
+
 def _versus_single(
     entries: list[dict[str, Any]], draws: dict[str, dict[str, Any]], zoo: dict[str, Any]
 ) -> dict[str, Any]:
@@ -436,7 +510,7 @@ def _versus_paper(
     reference = str(zoo["reference"])
     if best is None or reference not in draws:
         return None
-    key = {"paper": "paper_rule", "cv": "cv_rule"}.get(best["rule"], best["rule"])
+    key = _rule_key(best["rule"])
     conf = float(zoo["policies"]["bootstrap"]["confidence"])
     diff = intervals.paired(draws[best["model"]][key], draws[reference]["paper_rule"], conf)
     return {"reference": {"model": reference, "rule": "paper"}, **diff}
@@ -451,9 +525,10 @@ def summarize(
     """(metrics, curves, table rows) of the stage from every model's `evaluate_model`."""
     zoo = config.section(params, "zoo")
     draws = {e["model"]: e.pop("_draws") for e in entries}
+    train_draws = {e["model"]: e.pop("_train_draws") for e in entries}
     rows = table_rows(entries)
     choice = _choice(rows, entries)
-    best = best_of([r for r, _ in choice])
+    best, guard = _guarded(best_of([r for r, _ in choice]), choice, train_draws, zoo)
     stopping_rows = [
         r for r, e in choice if e.get("policies", {}).get(r["rule"], {}).get("kind") == "stopping"
     ]
@@ -471,6 +546,7 @@ def summarize(
         },
         "measured_preemptive_s": measured_preemptive_s,
         "best": best,
+        "choice": guard,
         "best_vs_paper_rule": _versus_paper(best, draws, zoo),
         "deployed_vs_single": _versus_single(entries, draws, zoo),
         "stopping_best": best_of(stopping_rows),

@@ -56,8 +56,9 @@ def _best_rows(summary: dict[str, Any]) -> list[Row]:
     if best is None:
         return []
     rule = {"paper": "the paper's rule", "cv": "CV-selected rule"}.get(best["rule"], "policy")
+    oof = summary["selection"].get("chosen_on") == "out_of_fold"
     score = (
-        "validation makespan (fixed rule, nothing chosen)"
+        f"{'out-of-fold' if oof else 'validation'} makespan (fixed rule, nothing chosen)"
         if best["rule"] == "paper"
         else "CV estimate (pooled out-of-fold decisions)"
     )
@@ -69,7 +70,8 @@ def _best_rows(summary: dict[str, Any]) -> list[Row]:
             best["training_score_s"],
             "s",
             f"{best['model']} with {rule} ({_rule_text(best)}, decision every "
-            f"{best['decision_period']} step(s)); score = {score}; {_protocol(summary)}",
+            f"{best['decision_period']} step(s)); score = {score}; {_protocol(summary)}"
+            + _guard_text(summary.get("choice")),
         ),
         Row(
             "best_eq1_predicted_preemptive_s",
@@ -82,6 +84,20 @@ def _best_rows(summary: dict[str, Any]) -> list[Row]:
             f"{_s(summary['measured_preemptive_s'], '.2f')} s); lower is better",
         ),
     ]
+
+
+def _guard_text(choice: dict[str, Any] | None) -> str:
+    """How the choice's guard went (empty for metrics without one)."""
+    if not choice or choice.get("training_vs_reference") is None:
+        return ""
+    cand, ref = choice["candidate"], choice["reference"]
+    diff = choice["training_vs_reference"]["eq1"]
+    verdict = "below 0: kept" if choice["kept"] else "not below 0, so the reference is kept"
+    return (
+        f"; lowest training score {cand['model']} {cand['rule']} ({_s(cand['score_s'])} s), "
+        f"paired training difference against {ref['model']}'s paper rule "
+        f"{_s(diff['value_s'])} s {_ci(*diff['ci_s'])}: {verdict}"
+    )
 
 
 def _optimised_rows(summary: dict[str, Any], rows: list[dict[str, Any]]) -> list[Row]:
@@ -151,7 +167,7 @@ def _policy_rows(summary: dict[str, Any]) -> list[Row]:
     if best is None or diff is None:
         return out
     ref = diff["reference"]
-    what = f"{best['model']}, {_rule_text(best)} (best by training score)"
+    what = f"{best['model']}, {_rule_text(best)} (chosen on training)"
     return [
         *out,
         Row(
