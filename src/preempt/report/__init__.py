@@ -5,7 +5,8 @@ Computation modules return numbers; this package turns them into the rows of
 each with `fragment(metrics, params) -> Fragment`, where `metrics` maps an input key (the
 `KEY` of the report stage's `--input KEY=PATH`) to that file's parsed JSON. `SECTIONS`
 lists the modules in the order of the table (experiment statistics, makespan, train,
-ablation, detect, zoo, crossfit, sim calibration, sim closed loop); add a stage's module there.
+ablation, detect, zoo, crossfit, extra data, sim calibration, sim closed loop); add a stage's
+module there.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from types import ModuleType
 from preempt.report import (
     ablation,
     crossfit,
+    crossfit_extra,
     detect,
     experiment_stats,
     makespan,
@@ -33,6 +35,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     detect,
     zoo,
     crossfit,
+    crossfit_extra,
     sim_calibration,
     sim_closed_loop,
 )
