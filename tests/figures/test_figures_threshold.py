@@ -63,3 +63,12 @@ def test_png_at_double_column_width(tmp_path: Path) -> None:
     style = Style(dpi=60, formats=("png",))
     out = threshold.make(CURVES, None, {}, tmp_path / "t", style)
     assert Image.open(out["png"]).size[0] / style.dpi <= DOUBLE_COLUMN_IN + 0.02
+
+
+def test_cross_fitted_entries_are_named_and_left_out_of_the_right_panel() -> None:
+    """NAME@DEPLOYED (the zoo's cross-fitted rows) prints as `name, deployed` and is not
+    a line of its own: fifteen lines and their off-scale notes overflowed the page."""
+    name = threshold.model_name
+    assert name("paper_fcn@ensemble") == f"{name('paper_fcn')}, ensemble"
+    models = {"paper_fcn": 1, "paper_fcn@ensemble": 2, "gru": 3, "gru@refit": 4}
+    assert list(threshold.single_models(models)) == ["paper_fcn", "gru"]

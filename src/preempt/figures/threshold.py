@@ -69,8 +69,18 @@ RULE_NAMES = {"paper": "θ 0.90 from contact", "cv": "CV-chosen θ and start"}
 
 
 def model_name(name: str) -> str:
-    """A zoo model's printed name (the config name where none is set)."""
-    return MODEL_NAMES.get(name, name)
+    """A zoo model's printed name (the config name where none is set); a cross-fitted
+    entry NAME@DEPLOYED (`preempt.analysis.zoo.evaluate_crossfit`) as `name, deployed`."""
+    base, _, deployed = name.partition("@")
+    printed = MODEL_NAMES.get(base, base)
+    return f"{printed}, {deployed}" if deployed else printed
+
+
+def single_models(models: dict[str, Any]) -> dict[str, Any]:
+    """The zoo_train models of the curves, without their cross-fitted NAME@DEPLOYED
+    entries: one line per model keeps the right panel readable (the cross-fits are rows
+    of the zoo's table)."""
+    return {k: v for k, v in models.items() if "@" not in k}
 
 
 def make(
@@ -147,7 +157,7 @@ def make(
     ax.set_title(f"{name}: Eq. 1 against θ", loc="left")
     _legend_below(ax, ax_key)
     off_scale: list[tuple[str, np.ndarray, np.ndarray, str]] = []
-    for k, (key, entry) in enumerate(models.items()):
+    for k, (key, entry) in enumerate(single_models(models).items()):
         cc = entry["curves"]
         colour_name, dash = ZOO_LINES[k % len(ZOO_LINES)]
         colour = OKABE_ITO[colour_name]
