@@ -22,6 +22,16 @@ from preempt.paths import PROJECT_ROOT
 from preempt.training.fit import export
 from preempt.training.module import Detector
 
+#: the zoo at CI size on a tiny store: zoo=ci, its own CI training, one thread, short steps
+TINY_ZOO_OVERRIDES = [
+    "zoo=ci",
+    "train@zoo.train=ci",
+    "zoo.train.threads=1",
+    "zoo.train.segment=1024",
+    "zoo.train.attempts_per_step=2",
+    "zoo.train.trainer.limit_train_batches=2",
+]
+
 
 def project_params() -> dict[str, Any]:
     """A fresh copy of the committed composition, params.yaml."""

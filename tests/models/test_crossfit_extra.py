@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from builders import tiny_store
+from builders import TINY_ZOO_OVERRIDES, tiny_store
 
 from preempt import config
 from preempt.analysis import oof
@@ -18,12 +18,7 @@ from preempt.data.store import Store
 from preempt.training import crossfit, extra_data
 
 OVERRIDES = [
-    "zoo=ci",
-    "train@zoo.train=ci",
-    "zoo.train.threads=1",
-    "zoo.train.segment=1024",
-    "zoo.train.attempts_per_step=2",
-    "zoo.train.trainer.limit_train_batches=2",
+    *TINY_ZOO_OVERRIDES,
     "zoo.budgets.khanna_fcn.train.max_attempts=null",
     "zoo.policies.bootstrap.replicates=50",
 ]

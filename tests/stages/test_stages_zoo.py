@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from builders import tiny_store
+from builders import TINY_ZOO_OVERRIDES, tiny_store
 
 from preempt import config
 from preempt.cli import main
@@ -23,12 +23,7 @@ from preempt.figures.threshold import draw
 from preempt.report import zoo as report
 
 OVERRIDES = [
-    "zoo=ci",
-    "train@zoo.train=ci",
-    "zoo.train.threads=1",
-    "zoo.train.segment=1024",
-    "zoo.train.attempts_per_step=2",
-    "zoo.train.trainer.limit_train_batches=2",
+    *TINY_ZOO_OVERRIDES,
     "zoo.budgets.paper_fcn.train.trainer.limit_train_batches=2",
     "zoo.models=[paper_fcn,khanna_fcn,minirocket]",
     "zoo.crossfit.refit=true",  # zoo=ci spares the suite the refit; tested here

@@ -14,14 +14,9 @@ Inputs: none (params `sim`, `seed`). Needs MUJOCO_GL=egl (or osmesa).
 
 from __future__ import annotations
 
-import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
-
-# MuJoCo picks its GL backend when first imported, and this is the module's first import
-# of it: headless EGL unless the caller chose (a plain `dvc repro` sets no MUJOCO_GL)
-os.environ.setdefault("MUJOCO_GL", "egl")
 
 import mujoco
 import numpy as np

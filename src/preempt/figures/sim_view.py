@@ -13,8 +13,6 @@ from __future__ import annotations
 import os
 from typing import Any
 
-os.environ.setdefault("MUJOCO_GL", "egl")  # headless rendering; before MuJoCo is imported
-
 import mujoco
 import numpy as np
 
