@@ -62,13 +62,18 @@ format: $(STAMP)
 	$(BIN)/ruff format .
 	$(BIN)/ruff check --fix .
 
-# everything: what CI runs
+# everything: what CI runs. Two pytest-xdist workers, whole modules each (tests/conftest.py
+# starts the longest first; xdist keeps that order), one torch/BLAS thread per worker so
+# the two never oversubscribe the cores; `make test TEST_WORKERS=0` runs in one process.
+TEST_WORKERS ?= 2
+TEST_THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
+XDIST = $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
 test: lint
-	$(BIN)/pytest
+	$(TEST_THREADS) $(BIN)/pytest $(XDIST)
 
 # the fast lane while working: lint + every test not marked slow
 check: lint
-	$(BIN)/pytest -m "not slow" -q
+	$(TEST_THREADS) $(BIN)/pytest -m "not slow" -q $(XDIST)
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

@@ -31,3 +31,23 @@ def mirror() -> Path:
 @pytest.fixture(scope="session")
 def project_root() -> Path:
     return PROJECT_ROOT
+
+
+#: The longest modules, started first so that `pytest -n 2` (make test) does not end on one of
+#: them while the other worker idles; then every other module with a slow test, then the rest.
+START_FIRST = ("test_pipeline_real.py", "test_dvc_experiments.py")
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Long modules first. Whole modules move: a module's tests keep their order (some
+    share a module-scoped fixture whose state the next test reads)."""
+    rank: dict[Path, int] = {}
+    for item in items:
+        name = item.path.name
+        if name in START_FIRST:
+            rank[item.path] = START_FIRST.index(name)
+        elif item.get_closest_marker("slow"):
+            rank[item.path] = len(START_FIRST)
+        else:
+            rank.setdefault(item.path, len(START_FIRST) + 1)
+    items.sort(key=lambda item: rank[item.path])
