@@ -550,6 +550,104 @@ stages:
         - metrics/crossfit_extra/${item}.json:
             cache: false
 
+  # Issue 17's pretraining ablation (docs/crossfit.md): NAME's network fitted first on
+  # stage collect's simulated training attempts, its weights then starting every fold's
+  # fit of crossfit@NAME's folds; against crossfit@NAME, paired with the paper's rule.
+  crossfit_pretrain:
+    foreach: [khanna_fcn]
+    do:
+      cmd: preempt crossfit_pretrain ${item} --store ${dataset.store} --params params.yaml
+        --sim-raw data/sim/raw
+        --base-models models_crossfit/${item} --base-traces metrics/crossfit/${item}_oof.npz
+        --out models_crossfit_pretrain/${item} --traces metrics/crossfit_pretrain/${item}_oof.npz
+        --metrics metrics/crossfit_pretrain/${item}.json --work-dir checkpoints/crossfit_pretrain/${item}
+        --no-progress
+      deps:
+        - ${dataset.store}
+        - data/sim/raw
+        - models_crossfit/${item}
+        - metrics/crossfit/${item}_oof.npz
+        - conf/model/${item}.yaml
+        - src/preempt/__init__.py
+        - src/preempt/analysis/__init__.py
+        - src/preempt/analysis/bounds.py
+        - src/preempt/analysis/calibration.py
+        - src/preempt/analysis/downstream.py
+        - src/preempt/analysis/extra_data.py
+        - src/preempt/analysis/intervals.py
+        - src/preempt/analysis/measured.py
+        - src/preempt/analysis/oof.py
+        - src/preempt/analysis/policies.py
+        - src/preempt/analysis/replay.py
+        - src/preempt/analysis/select.py
+        - src/preempt/analysis/stopping.py
+        - src/preempt/analysis/timed_threshold.py
+        - src/preempt/analysis/zoo.py
+        - src/preempt/analysis/zoo_table.py
+        - src/preempt/columns.py
+        - src/preempt/config.py
+        - src/preempt/data/__init__.py
+        - src/preempt/data/contact.py
+        - src/preempt/data/episodes.py
+        - src/preempt/data/preprocess.py
+        - src/preempt/data/store.py
+        - src/preempt/data/validate.py
+        - src/preempt/detect/__init__.py
+        - src/preempt/detect/confusion.py
+        - src/preempt/detect/offline.py
+        - src/preempt/detect/rule.py
+        - src/preempt/detect/scorer.py
+        - src/preempt/errors.py
+        - src/preempt/io.py
+        - src/preempt/makespan/__init__.py
+        - src/preempt/makespan/formulas.py
+        - src/preempt/makespan/measured.py
+        - src/preempt/makespan/params.py
+        - src/preempt/models
+        - src/preempt/numfmt.py
+        - src/preempt/paths.py
+        - src/preempt/schema.py
+        - src/preempt/stages/__init__.py
+        - src/preempt/stages/crossfit.py
+        - src/preempt/stages/crossfit_extra.py
+        - src/preempt/stages/crossfit_pretrain.py
+        - src/preempt/training/__init__.py
+        - src/preempt/training/crossfit.py
+        - src/preempt/training/data.py
+        - src/preempt/training/extra_data.py
+        - src/preempt/training/pretrain.py
+        - src/preempt/training/fit.py
+        - src/preempt/training/module.py
+        - src/preempt/training/zoo_params.py
+      params:
+        - zoo.models
+        - zoo.budgets
+        - zoo.crossfit
+        - zoo.train
+        - zoo.policies.bootstrap
+        - zoo.selection.seed
+        - zoo.max_attempts
+        - data.window
+        - data.experiments
+        - data.contact
+        - data.detector
+        - data.sample_period_s
+        - detect.threshold
+        - detect.inclusive
+        - detect.window
+        - detect.start
+        - detect.start_offset_samples
+        - detect.experiment
+        - stats.time_source
+        - seed
+      outs:
+        - models_crossfit_pretrain/${item}
+        - metrics/crossfit_pretrain/${item}_oof.npz
+        - checkpoints/crossfit_pretrain/${item}:
+            persist: true
+        - metrics/crossfit_pretrain/${item}.json:
+            cache: false
+
   zoo:
     cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models_zoo
       --crossfit-dir models_crossfit --crossfit-traces metrics/crossfit
@@ -828,6 +926,7 @@ stages:
       --input crossfit_transformer=metrics/crossfit/transformer.json
       --input crossfit_minirocket=metrics/crossfit/minirocket.json
       --input extra_data=metrics/crossfit_extra/khanna_fcn.json
+      --input pretrain=metrics/crossfit_pretrain/khanna_fcn.json
       --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json --headline paper_figures/headline.json
@@ -846,6 +945,7 @@ stages:
       - metrics/crossfit/transformer.json
       - metrics/crossfit/minirocket.json
       - metrics/crossfit_extra/khanna_fcn.json
+      - metrics/crossfit_pretrain/khanna_fcn.json
       - src/preempt/__init__.py
       - src/preempt/config.py
       - src/preempt/errors.py

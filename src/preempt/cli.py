@@ -33,6 +33,7 @@ COMMANDS: dict[str, str] = {
     "zoo_train": "stage: train one zoo model with its budget",
     "crossfit": "stage: K-fold cross-fit one zoo model; out-of-fold traces",
     "crossfit_extra": "stage: a cross-fit with extra training data, against the plain one",
+    "crossfit_pretrain": "stage: a cross-fit pretrained on the simulator, against the plain one",
     "zoo": "stage: every zoo model, paper and CV-selected rules; the best",
     "makespan": "makespan model: calculator, break-even, decision, stage",
     "threshold": "choose the makespan-optimal rule from your classifier's score traces",

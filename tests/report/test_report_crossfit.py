@@ -7,7 +7,14 @@ from typing import Any
 
 import pytest
 
-from preempt.report import SECTIONS, crossfit, crossfit_extra, sim_calibration, zoo
+from preempt.report import (
+    SECTIONS,
+    crossfit,
+    crossfit_extra,
+    crossfit_pretrain,
+    sim_calibration,
+    zoo,
+)
 
 BUDGET = {"train": {"max_attempts": 24, "trainer": {"max_epochs": 2}}}
 PARAMS: dict[str, Any] = {"zoo": {"crossfit": {"budget": BUDGET}}}
@@ -136,13 +143,16 @@ def test_a_platt_calibrator_is_shown_by_its_slope_and_intercept() -> None:
 
 
 def test_the_section_sits_between_the_zoo_and_the_simulator() -> None:
-    """zoo, crossfit, crossfit_extra, then the simulator; the extra-data key is not a
-    `crossfit_NAME` key, which the comparison would take for a zoo model's cross-fit."""
+    """zoo, crossfit, crossfit_extra, crossfit_pretrain, then the simulator; the ablations'
+    keys are not `crossfit_NAME` keys, which the comparison would take for a zoo model's
+    cross-fit."""
     assert crossfit.KEY == "crossfit"
     assert SECTIONS.index(crossfit) == SECTIONS.index(zoo) + 1
     assert SECTIONS.index(crossfit_extra) == SECTIONS.index(crossfit) + 1
-    assert SECTIONS.index(crossfit_extra) + 1 == SECTIONS.index(sim_calibration)
-    assert not crossfit_extra.KEY.startswith(f"{crossfit.KEY}_")
+    assert SECTIONS.index(crossfit_pretrain) == SECTIONS.index(crossfit_extra) + 1
+    assert SECTIONS.index(crossfit_pretrain) + 1 == SECTIONS.index(sim_calibration)
+    for ablation in (crossfit_extra, crossfit_pretrain):
+        assert not ablation.KEY.startswith(f"{crossfit.KEY}_")
 
 
 def test_more_cross_fits_get_a_comparison_with_the_lowest_brier_method() -> None:

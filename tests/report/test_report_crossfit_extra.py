@@ -56,4 +56,4 @@ def test_the_rows_and_their_verdicts() -> None:
     assert "not distinguishable" in rows["extra_data_vs_base_eq1_s"].note
     (section,) = frag.sections
     assert "| training | 249 | 56.8 [51.8, 61.8] | 54.0 [49.0, 59.0] | -2.8 |" in section.markdown
-    assert "13 min in all here (fold fits 139–536 s)" in section.markdown
+    assert "Training cost here: fold fits 14 min in all, 139–536 s each." in section.markdown

@@ -1,4 +1,6 @@
-"""With against without extra training data, paired: stage `crossfit_extra`'s numbers.
+"""With against without more training signal, paired: the numbers of stages
+`crossfit_extra` (extra real attempts) and `crossfit_pretrain` (pretraining on the
+simulator's attempts).
 
 Both cross-fits score the same training attempts out of fold and their fold ensembles the
 same verification attempts, so every difference is paired: on training over a bootstrap
@@ -40,21 +42,22 @@ def compare(
     rule: DecisionRule,
     weights: tuple[np.ndarray, np.ndarray],
     confidence: float,
+    arm: str = "extra",
 ) -> dict[str, Any]:
-    """{training, verification}: the base's and the extra's Eq. 1 / replay with intervals
-    and extra − base paired. `train` and `verification` are (base, extra) traces;
-    `weights` the (training, verification) bootstrap multiplicities."""
+    """{training, verification}: the base's and the `arm`'s Eq. 1 / replay with intervals
+    and `arm` − base paired (key `ARM_minus_base`). `train` and `verification` are
+    (base, arm) traces; `weights` the (training, verification) bootstrap multiplicities."""
     out: dict[str, Any] = {}
-    for name, (base, extra), w in (
+    for name, (base, other), w in (
         ("training", train, weights[0]),
         ("verification", verification, weights[1]),
     ):
-        _same_attempts(base, extra, name)
-        d_base, d_extra = _draws(base, rule, w), _draws(extra, rule, w)
+        _same_attempts(base, other, name)
+        d_base, d_other = _draws(base, rule, w), _draws(other, rule, w)
         out[name] = {
             "attempts": int(base.n),
             "base": intervals.summary(d_base, confidence),
-            "extra": intervals.summary(d_extra, confidence),
-            "extra_minus_base": intervals.paired(d_extra, d_base, confidence),
+            arm: intervals.summary(d_other, confidence),
+            f"{arm}_minus_base": intervals.paired(d_other, d_base, confidence),
         }
     return out

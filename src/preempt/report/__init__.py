@@ -5,8 +5,8 @@ Computation modules return numbers; this package turns them into the rows of
 each with `fragment(metrics, params) -> Fragment`, where `metrics` maps an input key (the
 `KEY` of the report stage's `--input KEY=PATH`) to that file's parsed JSON. `SECTIONS`
 lists the modules in the order of the table (experiment statistics, makespan, train,
-ablation, detect, zoo, crossfit, extra data, sim calibration, sim closed loop); add a stage's
-module there.
+ablation, detect, zoo, crossfit, extra data, pretraining, sim calibration, sim closed
+loop); add a stage's module there.
 """
 
 from __future__ import annotations
@@ -17,6 +17,7 @@ from preempt.report import (
     ablation,
     crossfit,
     crossfit_extra,
+    crossfit_pretrain,
     detect,
     experiment_stats,
     makespan,
@@ -36,6 +37,7 @@ SECTIONS: tuple[ModuleType, ...] = (
     zoo,
     crossfit,
     crossfit_extra,
+    crossfit_pretrain,
     sim_calibration,
     sim_closed_loop,
 )

@@ -10,6 +10,7 @@ extra_data_vs_base_eq1_s; a section with the selection bias in words.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any
 
 from preempt.report.rows import Fragment, Row, Section
@@ -18,15 +19,37 @@ from preempt.report.rows import Fragment, Row, Section
 KEY = "extra_data"
 
 
-def _s(x: float | None, fmt: str = ".1f") -> str:
+@dataclass(frozen=True)
+class Arm:
+    """How an ablation's arm is named: its metrics key, row-id prefix and words."""
+
+    key: str  # the arm's key in the metrics (`preempt.analysis.extra_data.compare`)
+    prefix: str  # results row ids start with it
+    trained: str  # "trained with the extra attempts"
+    without: str  # what the base is called in a note: "without them"
+    difference: str  # "with minus without the extra attempts"
+    columns: tuple[str, str]  # the table's base and arm column headings
+
+
+EXTRA = Arm(
+    "extra",
+    "extra_data",
+    "trained with the extra attempts",
+    "without them",
+    "with minus without the extra attempts",
+    ("without", "with"),
+)
+
+
+def fmt_s(x: float | None, fmt: str = ".1f") -> str:
     return "—" if x is None else format(x, fmt)
 
 
-def _ci(ci: list[float | None]) -> str:
-    return f"[{_s(ci[0])}, {_s(ci[1])}]"
+def fmt_ci(ci: list[float | None]) -> str:
+    return f"[{fmt_s(ci[0])}, {fmt_s(ci[1])}]"
 
 
-def _verdict(d: dict[str, Any]) -> str:
+def verdict(d: dict[str, Any]) -> str:
     lo, hi = d["ci_s"]
     if lo is None or hi is None:
         return "no interval"
@@ -47,77 +70,103 @@ def _bias(m: dict[str, Any]) -> str:
     )
 
 
-def _rows(m: dict[str, Any]) -> list[Row]:
+def comparison_rows(m: dict[str, Any], arm: Arm) -> list[Row]:
+    """The out-of-fold AUC and the paired Eq. 1 differences (training, verification)."""
     name, train, ver = m["model"], m["training"], m["verification"]
-    d_train, d_ver = train["extra_minus_base"]["eq1"], ver["extra_minus_base"]["eq1"]
+    diff = f"{arm.key}_minus_base"
+    d_train, d_ver = train[diff]["eq1"], ver[diff]["eq1"]
     return [
         Row(
-            "extra_data_attempts",
-            f"extra training attempts in every fold of {name}'s cross-fit",
+            f"{arm.prefix}_oof_window_auc",
+            f"out-of-fold window AUC of {name} {arm.trained}",
             None,
-            m["extra"]["attempts"],
-            "count",
-            _bias(m),
-        ),
-        Row(
-            "extra_data_oof_window_auc",
-            f"out-of-fold window AUC of {name} trained with the extra attempts",
-            None,
-            m["oof"]["extra"]["window_auc"],
+            m["oof"][arm.key]["window_auc"],
             "1",
-            f"without them {_s(m['oof']['base']['window_auc'], '.3f')}; the same "
+            f"{arm.without} {fmt_s(m['oof']['base']['window_auc'], '.3f')}; the same "
             f"{train['attempts']} training attempts scored out of fold",
         ),
         Row(
-            "extra_data_vs_base_oof_eq1_s",
-            f"Eq. 1 (paper's rule) with minus without the extra attempts, {name} out of fold",
+            f"{arm.prefix}_vs_base_oof_eq1_s",
+            f"Eq. 1 (paper's rule) {arm.difference}, {name} out of fold",
             None,
             d_train["value_s"],
             "s",
             f"paired over a bootstrap of the {train['attempts']} training attempts, 95 % "
-            f"{_ci(d_train['ci_s'])} s: {_verdict(d_train)}",
+            f"{fmt_ci(d_train['ci_s'])} s: {verdict(d_train)}",
         ),
         Row(
-            "extra_data_vs_base_eq1_s",
-            f"Eq. 1 (paper's rule) with minus without the extra attempts, {name}'s fold "
-            "ensemble, reactive verification",
+            f"{arm.prefix}_vs_base_eq1_s",
+            f"Eq. 1 (paper's rule) {arm.difference}, {name}'s fold ensemble, reactive verification",
             None,
             d_ver["value_s"],
             "s",
-            f"paired over the episode bootstrap, 95 % {_ci(d_ver['ci_s'])} s: "
-            f"{_verdict(d_ver)}; replay {_s(ver['extra_minus_base']['replay']['value_s'])} s "
-            f"{_ci(ver['extra_minus_base']['replay']['ci_s'])}",
+            f"paired over the episode bootstrap, 95 % {fmt_ci(d_ver['ci_s'])} s: "
+            f"{verdict(d_ver)}; replay {fmt_s(ver[diff]['replay']['value_s'])} s "
+            f"{fmt_ci(ver[diff]['replay']['ci_s'])}",
         ),
     ]
 
 
-def _folds(m: dict[str, Any]) -> str:
-    """The fold fits' wall-time span (a fold sharing the cores shows as the slow end)."""
+def fold_span(m: dict[str, Any]) -> str:
+    """The fold fits' training time, in all and its span (a fold sharing the cores shows
+    as the slow end); training seconds, which a resumed fit keeps."""
     fits = m["wall_s"].get("folds_fit") or []
-    return f"fold fits {min(fits):.0f}–{max(fits):.0f} s" if fits else "no fold times"
+    if not fits:
+        return "no fold times"
+    return f"fold fits {sum(fits) / 60:.0f} min in all, {min(fits):.0f}–{max(fits):.0f} s each"
 
 
-def _section(m: dict[str, Any]) -> Section:
+def comparison_table(m: dict[str, Any], arm: Arm) -> list[str]:
+    """Eq. 1 of base and arm and their paired difference, training and verification."""
+    base, other = arm.columns
     lines = [
-        f"Extra training data for {m['model']} (issue 17's ablation): {_bias(m)}. They join "
-        f"every fold's training of the {m['folds']}-fold cross-fit and are never held out, "
-        "so both cross-fits score the same training attempts out of fold; their fold "
-        "ensembles are judged on the same verification attempts. The paper's rule "
-        "throughout (nothing chosen), differences paired. "
-        f"{m['wall_s']['total'] / 60:.0f} min in all here ({_folds(m)}).",
-        "",
-        "| attempts | n | Eq. 1 without (s) | Eq. 1 with (s) | with − without (s) | 95 % |",
+        f"| attempts | n | Eq. 1 {base} (s) | Eq. 1 {other} (s) | {other} − {base} (s) | 95 % |",
         "|---|---|---|---|---|---|",
     ]
     for part in ("training", "verification"):
         p = m[part]
-        d = p["extra_minus_base"]["eq1"]
+        d = p[f"{arm.key}_minus_base"]["eq1"]
         lines.append(
-            f"| {part} | {p['attempts']} | {_s(p['base']['eq1']['value_s'])} "
-            f"{_ci(p['base']['eq1']['ci_s'])} | {_s(p['extra']['eq1']['value_s'])} "
-            f"{_ci(p['extra']['eq1']['ci_s'])} | {_s(d['value_s'])} | {_ci(d['ci_s'])} |"
+            f"| {part} | {p['attempts']} | {fmt_s(p['base']['eq1']['value_s'])} "
+            f"{fmt_ci(p['base']['eq1']['ci_s'])} | {fmt_s(p[arm.key]['eq1']['value_s'])} "
+            f"{fmt_ci(p[arm.key]['eq1']['ci_s'])} | {fmt_s(d['value_s'])} | {fmt_ci(d['ci_s'])} |"
         )
-    return Section(f"Extra training data (stage crossfit_extra@{m['model']})", "\n".join(lines))
+    return lines
+
+
+def comparison_section(m: dict[str, Any], arm: Arm, title: str, intro: str) -> Section:
+    """`intro`, the shared method and cost sentence, then `comparison_table`."""
+    lines = [
+        f"{intro} The paper's rule throughout (nothing chosen), differences paired. "
+        f"Training cost here: {fold_span(m)}.",
+        "",
+        *comparison_table(m, arm),
+    ]
+    return Section(title, "\n".join(lines))
+
+
+def _rows(m: dict[str, Any]) -> list[Row]:
+    name = m["model"]
+    attempts = Row(
+        "extra_data_attempts",
+        f"extra training attempts in every fold of {name}'s cross-fit",
+        None,
+        m["extra"]["attempts"],
+        "count",
+        _bias(m),
+    )
+    return [attempts, *comparison_rows(m, EXTRA)]
+
+
+def _section(m: dict[str, Any]) -> Section:
+    intro = (
+        f"Extra training data for {m['model']} (issue 17's ablation): {_bias(m)}. They join "
+        f"every fold's training of the {m['folds']}-fold cross-fit and are never held out, "
+        "so both cross-fits score the same training attempts out of fold; their fold "
+        "ensembles are judged on the same verification attempts."
+    )
+    title = f"Extra training data (stage crossfit_extra@{m['model']})"
+    return comparison_section(m, EXTRA, title, intro)
 
 
 def fragment(metrics: dict[str, Any], params: dict[str, Any]) -> Fragment:

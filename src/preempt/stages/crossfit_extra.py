@@ -63,8 +63,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
-def _plan(params: dict[str, Any], store: Store, base: oof.OutOfFold, extra: np.ndarray) -> Any:
-    """The plain cross-fit's folds (checked against its traces) plus the extra attempts."""
+def checked_plan(params: dict[str, Any], store: Store, base: oof.OutOfFold) -> Any:
+    """The plain cross-fit's folds, checked against its out-of-fold traces."""
     settings = config.section(params, "zoo", "crossfit")
     folds, seed = int(settings["folds"]), int(settings["seed"])
     plain = crossfit.plan(params, store, folds, seed, settings["max_attempts"])
@@ -72,7 +72,7 @@ def _plan(params: dict[str, Any], store: Store, base: oof.OutOfFold, extra: np.n
         raise UserError(
             "--base-traces: not scored on this cross-fit's attempts; run `dvc repro crossfit`"
         )
-    return extra_data.ExtraFoldPlan(plain.attempt_ids, plain.fold, plain.k, plain.seed, extra)
+    return plain
 
 
 def _weights(params: dict[str, Any], store: Store, n_train: int, ver_ids: np.ndarray) -> Any:
@@ -100,35 +100,25 @@ def _verification(params: dict[str, Any], store: Store, scorers: list[Any]) -> l
     return [crossfit.held_out_traces(store, ids, s, rule, time_source, dt) for s in scorers]
 
 
-def _fit(args: argparse.Namespace, eff: dict[str, Any], view: Store, plan: Any) -> Any:
-    args.work_dir.mkdir(parents=True, exist_ok=True)  # dvc.yaml's persist output
-    with io.output_dirs(args.out, force=args.force):
-        result = crossfit.cross_fit(
-            eff, view, plan, args.work_dir, refit=False, progress=not args.no_progress
-        )
-        with io.atomic_dir(args.out) as tmp:
-            for f, trained in enumerate(result.fold_models):
-                (tmp / crossfit.FOLD_DIR.format(f)).mkdir()
-                crossfit.export_model(trained, eff, tmp / crossfit.FOLD_DIR.format(f))
-    return result
-
-
-def run(args: argparse.Namespace) -> int:
-    params = config.load_params(args.params)
-    eff = effective_params(params, args.name)
-    t0 = time.perf_counter()
-    store = Store.load(args.store)
+def load_base(args: argparse.Namespace) -> oof.OutOfFold:
+    """Stage crossfit@NAME's out-of-fold traces (--base-traces)."""
     try:
-        base = oof.load(args.base_traces)
+        return oof.load(args.base_traces)
     except (OSError, ValueError) as err:
         raise UserError(f"{err}; run `dvc repro crossfit@{args.name}`") from err
-    source = str(config.section(params, "detect", "recorded_experiment"))
-    extra = extra_data.completed_ids(store, source, int(params["data"]["window"]))
-    view = extra_data.as_training(store, extra, str(eff["train"]["experiment"]))
-    plan = _plan(eff, store, base, extra)
-    io.check_output_files(args.traces, args.metrics)
-    result = _fit(args, eff, view, plan)
-    oof.save(args.traces, result.oof)
+
+
+def paired_metrics(
+    args: argparse.Namespace,
+    params: dict[str, Any],
+    store: Store,
+    base: oof.OutOfFold,
+    result: Any,
+    arm: str = "extra",
+) -> dict[str, Any]:
+    """Out-of-fold AUCs and the paired comparison (`arm` − base) with the paper's rule: on
+    the out-of-fold traces, and with both fold ensembles on the verification attempts."""
+    eff = effective_params(params, args.name)
     ensembles = [
         crossfit.load_ensemble(args.base_models, int(base.header["folds"])),
         crossfit.EnsembleScorer([crossfit.scorer_of(m, eff) for m in result.fold_models]),
@@ -137,6 +127,56 @@ def run(args: argparse.Namespace) -> int:
     rule = DecisionRule.from_params(params["detect"], window=int(params["data"]["window"]))
     conf = float(config.section(params, "zoo", "policies", "bootstrap", "confidence"))
     w = _weights(params, store, base.traces.n, ver[0].attempt_ids)
+    train, verification = (base.traces, result.oof.traces), (ver[0], ver[1])
+    return {
+        "oof": {"base": oof_metrics(base.traces), arm: oof_metrics(result.oof.traces)},
+        **compare.compare(train, verification, rule, w, conf, arm=arm),
+    }
+
+
+def fit_folds(
+    args: argparse.Namespace,
+    eff: dict[str, Any],
+    view: Store,
+    plan: Any,
+    init_state: Any = None,
+    also: dict[str, Any] | None = None,
+) -> Any:
+    """Fit and export the fold models into --out (and the models `also`, by folder name);
+    call it inside `io.output_dirs(args.out)`."""
+    args.work_dir.mkdir(parents=True, exist_ok=True)  # dvc.yaml's persist output
+    result = crossfit.cross_fit(
+        eff,
+        view,
+        plan,
+        args.work_dir,
+        refit=False,
+        progress=not args.no_progress,
+        init_state=init_state,
+    )
+    named = {crossfit.FOLD_DIR.format(f): m for f, m in enumerate(result.fold_models)}
+    with io.atomic_dir(args.out) as tmp:
+        for folder, trained in {**(also or {}), **named}.items():
+            (tmp / folder).mkdir()
+            crossfit.export_model(trained, eff, tmp / folder)
+    return result
+
+
+def run(args: argparse.Namespace) -> int:
+    params = config.load_params(args.params)
+    eff = effective_params(params, args.name)
+    t0 = time.perf_counter()
+    store = Store.load(args.store)
+    base = load_base(args)
+    source = str(config.section(params, "detect", "recorded_experiment"))
+    extra = extra_data.completed_ids(store, source, int(params["data"]["window"]))
+    view = extra_data.as_training(store, extra, str(eff["train"]["experiment"]))
+    plain = checked_plan(eff, store, base)
+    plan = extra_data.ExtraFoldPlan(plain.attempt_ids, plain.fold, plain.k, plain.seed, extra)
+    io.check_output_files(args.traces, args.metrics)
+    with io.output_dirs(args.out, force=args.force):
+        result = fit_folds(args, eff, view, plan)
+    oof.save(args.traces, result.oof)
     success = store.attempts.loc[extra, "success"].to_numpy(dtype=bool)
     metrics = {
         "model": args.name,
@@ -148,8 +188,7 @@ def run(args: argparse.Namespace) -> int:
             "successes": int(success.sum()),
             "failures": int((~success).sum()),
         },
-        "oof": {"base": oof_metrics(base.traces), "extra": oof_metrics(result.oof.traces)},
-        **compare.compare((base.traces, result.oof.traces), (ver[0], ver[1]), rule, w, conf),
+        **paired_metrics(args, params, store, base, result),
         "wall_s": {**result.wall_s, "total": time.perf_counter() - t0},
     }
     io.write_json(args.metrics, json_safe(metrics))

@@ -177,12 +177,17 @@ class CrossFit:
 
 
 def _fit_on(
-    params: dict[str, Any], store: Store, ids: np.ndarray, work_dir: Path, progress: bool
+    params: dict[str, Any],
+    store: Store,
+    ids: np.ndarray,
+    work_dir: Path,
+    progress: bool,
+    init_state: dict[str, torch.Tensor] | None = None,
 ) -> tuple[dict[str, Any], Any, float]:
-    t0 = time.perf_counter()
+    """(metrics, model, training seconds): `fit`'s own, which a resumed fit keeps."""
     view = restricted(store, ids, params["train"]["experiment"])
-    metrics, trained = fit(params, view, work_dir, progress=progress)
-    return metrics, trained, time.perf_counter() - t0
+    metrics, trained = fit(params, view, work_dir, progress=progress, init_state=init_state)
+    return metrics, trained, float(metrics["fit_wall_s"])
 
 
 def cross_fit(
@@ -192,8 +197,10 @@ def cross_fit(
     work_dir: Path,
     refit: bool = True,
     progress: bool = False,
+    init_state: dict[str, torch.Tensor] | None = None,
 ) -> CrossFit:
-    """Train the K fold models (and the refit), score each fold with its own model."""
+    """Train the K fold models (and the refit), score each fold with its own model; each
+    fit starts from `init_state` when given (`fit`'s fine-tuning)."""
     window = int(params["data"]["window"])
     rule = DecisionRule.from_params(params["detect"], window=window)
     time_source = str(params["stats"]["time_source"])
@@ -202,7 +209,12 @@ def cross_fit(
     wall: dict[str, Any] = {"folds_fit": [], "folds_traces": []}
     for f in range(fold_plan.k):
         m, trained, seconds = _fit_on(
-            params, store, fold_plan.train_ids(f), work_dir / FOLD_DIR.format(f), progress
+            params,
+            store,
+            fold_plan.train_ids(f),
+            work_dir / FOLD_DIR.format(f),
+            progress,
+            init_state,
         )
         t0 = time.perf_counter()
         scorer = scorer_of(trained, params)
@@ -227,7 +239,7 @@ def cross_fit(
     refit_metrics, refit_model = None, None
     if refit:
         refit_metrics, refit_model, wall["refit_fit"] = _fit_on(
-            params, store, fold_plan.attempt_ids, work_dir / REFIT_DIR, progress
+            params, store, fold_plan.attempt_ids, work_dir / REFIT_DIR, progress, init_state
         )
     return CrossFit(
         plan=fold_plan,

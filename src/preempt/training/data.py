@@ -277,6 +277,18 @@ class EvalAttempts(Dataset):
         }
 
 
+def limited(full: AttemptSet, max_attempts: int | None, seed: int) -> AttemptSet:
+    """`full`, or a CI-sized subset of `max_attempts` of its attempts: a seeded,
+    outcome-balanced choice (`train.max_attempts`; null = all)."""
+    if max_attempts is None or max_attempts >= len(full):
+        return full
+    rng = np.random.default_rng(seed)
+    by_outcome = [rng.permutation(np.flatnonzero(full.failure == k)) for k in (0, 1)]
+    n_s = max_attempts // 2
+    take = np.concatenate([by_outcome[0][:n_s], by_outcome[1][: max_attempts - n_s]])
+    return full.subset(np.sort(take))
+
+
 class WindowDataModule(pl.LightningDataModule):
     """Training/validation windows of one experiment of a Store, split by attempt."""
 
@@ -297,14 +309,7 @@ class WindowDataModule(pl.LightningDataModule):
     ) -> None:
         super().__init__()
         self.segment = segment
-        full = attempt_set(store, experiment, window)
-        if max_attempts is not None and max_attempts < len(full):
-            # A CI-sized subset: a seeded, outcome-balanced choice of attempts.
-            rng = np.random.default_rng(seed)
-            by_outcome = [rng.permutation(np.flatnonzero(full.failure == k)) for k in (0, 1)]
-            n_s = max_attempts // 2
-            take = np.concatenate([by_outcome[0][:n_s], by_outcome[1][: max_attempts - n_s]])
-            full = full.subset(np.sort(take))
+        full = limited(attempt_set(store, experiment, window), max_attempts, seed)
         train_idx, val_idx = split(full, val_fraction, seed)
         self.train_set, self.val_set = full.subset(train_idx), full.subset(val_idx)
         self.window, self.seed = window, seed

@@ -26,6 +26,7 @@ import numpy as np
 import torch
 from dvclive.lightning import DVCLiveLogger
 from lightning.pytorch.callbacks import (
+    Callback,
     EarlyStopping,
     LearningRateMonitor,
     ModelCheckpoint,
@@ -36,7 +37,14 @@ import preempt
 from preempt import io
 from preempt.models import count_parameters
 from preempt.models.registry import build_net, build_optimizer
-from preempt.training.data import StoreLike, WindowDataModule, attempt_set, split, window_starts
+from preempt.training.data import (
+    StoreLike,
+    WindowDataModule,
+    attempt_set,
+    limited,
+    split,
+    window_starts,
+)
 from preempt.training.module import WindowLitModule, evaluation_metrics
 
 log = logging.getLogger(__name__)
@@ -82,8 +90,11 @@ def fit(
     work_dir: Path,
     live_dir: Path | None = None,
     progress: bool = True,
+    init_state: dict[str, torch.Tensor] | None = None,
 ) -> tuple[dict[str, Any], Any]:
-    """Train one model; returns (metrics, trained LightningModule or rocket model)."""
+    """Train one model; returns (metrics, trained LightningModule or rocket model).
+    `init_state`: network weights to start from instead of the seeded initialisation
+    (fine-tuning a pretrained network, `preempt.training.pretrain`)."""
     seed = int(params["seed"])
     tcfg, mcfg = params["train"], params["model"]
     pl.seed_everything(seed, workers=True, verbose=False)
@@ -91,7 +102,11 @@ def fit(
         torch.set_num_threads(int(tcfg["threads"]))
     model = build_model(params)
     if not isinstance(model, torch.nn.Module):
+        if init_state is not None:
+            raise ValueError(f"{mcfg['name']}: has no network weights to start from")
         return _fit_rocket(params, store, model), model
+    if init_state is not None:
+        model.load_state_dict(init_state)  # strict: the same network, every weight
 
     torch.use_deterministic_algorithms(bool(tcfg["deterministic"]))
     dm = _datamodule(params, store)
@@ -106,15 +121,16 @@ def fit(
     )
     ckpt_dir = work_dir / CHECKPOINT_DIR
     checkpoint, callbacks = _callbacks(tcfg, ckpt_dir, progress)
+    clock = WallClock()
+    callbacks.append(clock)
     last = ckpt_dir / "last.ckpt"
-    _guard_checkpoints(params, store, ckpt_dir)
+    _guard_checkpoints(params, store, ckpt_dir, init_state)
     trainer = _trainer(tcfg, mcfg, work_dir, callbacks, live_dir, last, progress)
     resume = last if (tcfg["resume"] and last.exists()) else None
     if resume is not None:
         log.info("resuming from %s", resume)
-    t0 = time.perf_counter()
     trainer.fit(lit, datamodule=dm, ckpt_path=str(resume) if resume else None)
-    wall = time.perf_counter() - t0
+    wall = clock.total_s()
     best_epoch = _restore_best(lit, checkpoint.best_model_path or str(last))
     trainer.validate(lit, datamodule=dm, verbose=False)
     summary = dm.summary()
@@ -132,6 +148,28 @@ def fit(
         **{k: v for k, v in summary.items() if k != "val_attempt_ids"},
     }
     return _clean(metrics), lit
+
+
+class WallClock(Callback):
+    """The fit's training seconds across resumes: the seconds of the runs before travel in
+    the checkpoint, so a resumed (or resumed-when-finished) fit reports the whole
+    training time, not its own few seconds."""
+
+    def __init__(self) -> None:
+        self.before_s, self._start = 0.0, None
+
+    def on_fit_start(self, trainer: pl.Trainer, pl_module: pl.LightningModule) -> None:
+        self._start = time.perf_counter()
+
+    def total_s(self) -> float:
+        running = 0.0 if self._start is None else time.perf_counter() - self._start
+        return self.before_s + running
+
+    def state_dict(self) -> dict[str, float]:
+        return {"elapsed_s": self.total_s()}
+
+    def load_state_dict(self, state_dict: dict[str, Any]) -> None:
+        self.before_s = float(state_dict.get("elapsed_s", 0.0))
 
 
 def _datamodule(params: dict[str, Any], store: StoreLike) -> WindowDataModule:
@@ -263,15 +301,26 @@ def data_fingerprint(store: StoreLike) -> str:
     return digest.hexdigest()
 
 
-def run_fingerprint(params: dict[str, Any], store: StoreLike) -> dict[str, Any]:
+def state_digest(state: dict[str, torch.Tensor]) -> str:
+    """SHA-256 of a state dict's names and values."""
+    digest = hashlib.sha256()
+    for name in sorted(state):
+        digest.update(name.encode() + b"\0")
+        digest.update(state[name].detach().cpu().contiguous().numpy().tobytes())
+    return digest.hexdigest()
+
+
+def run_fingerprint(
+    params: dict[str, Any], store: StoreLike, init_state: dict[str, torch.Tensor] | None = None
+) -> dict[str, Any]:
     """What a checkpoint must have been trained with to be resumed: the same code, the same
-    data and everything but the epoch budget (extending `max_epochs` and resuming is
-    legitimate) and the downstream evaluation (`train.downstream`, which does not touch
-    training)."""
+    data, the same starting weights (when given) and everything but the epoch budget
+    (extending `max_epochs` and resuming is legitimate) and the downstream evaluation
+    (`train.downstream`, which does not touch training)."""
     skip = ("resume", "downstream")
     train = {k: v for k, v in params["train"].items() if k not in skip}
     train["trainer"] = {k: v for k, v in train["trainer"].items() if k != "max_epochs"}
-    return {
+    wanted = {
         "model": params["model"],
         "train": train,
         "window": params["data"]["window"],
@@ -279,13 +328,21 @@ def run_fingerprint(params: dict[str, Any], store: StoreLike) -> dict[str, Any]:
         "code": code_fingerprint(params["model"]["net"]["_target_"]),
         "data": data_fingerprint(store),
     }
+    if init_state is not None:
+        wanted["init"] = state_digest(init_state)
+    return wanted
 
 
-def _guard_checkpoints(params: dict[str, Any], store: StoreLike, ckpt_dir: Path) -> None:
+def _guard_checkpoints(
+    params: dict[str, Any],
+    store: StoreLike,
+    ckpt_dir: Path,
+    init_state: dict[str, torch.Tensor] | None = None,
+) -> None:
     """Discard checkpoints of a run with other parameters or data, so they are never resumed."""
 
     stamp = ckpt_dir.with_name(ckpt_dir.name + ".json")  # beside, not in, Lightning's dir
-    wanted = run_fingerprint(params, store)
+    wanted = run_fingerprint(params, store, init_state)
     ours = [ckpt_dir / "best.ckpt", ckpt_dir / "last.ckpt"]  # all that fit writes there
     if any(p.is_file() for p in ours):
         try:
@@ -307,11 +364,12 @@ def _windows(ft: np.ndarray, starts: np.ndarray, window: int) -> np.ndarray:
 
 
 def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[str, Any]:
-    """MiniRocket: fit on strided training windows, evaluate on strided validation windows."""
+    """MiniRocket: fit on strided training windows, evaluate on strided validation windows
+    (the attempts and split of `WindowDataModule`, `train.max_attempts` included)."""
 
     tcfg, mcfg = params["train"], params["model"]
     window, seed = int(params["data"]["window"]), int(params["seed"])
-    full = attempt_set(store, tcfg["experiment"], window)
+    full = limited(attempt_set(store, tcfg["experiment"], window), tcfg["max_attempts"], seed)
     tr, va = split(full, float(tcfg["val_fraction"]), seed)
     train_set, val_set = full.subset(tr), full.subset(va)
     t_stride, v_stride = _stride(tcfg, mcfg, "train_stride"), _stride(tcfg, mcfg, "val_stride")
