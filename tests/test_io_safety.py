@@ -295,7 +295,7 @@ def test_stale_checkpoints_are_discarded_file_by_file(
     """`fit` discards only its own best/last.ckpt of another run, never the folder."""
     from preempt.training import fit
 
-    monkeypatch.setattr(fit, "run_fingerprint", lambda params, store: {"run": "this one"})
+    monkeypatch.setattr(fit, "run_fingerprint", lambda params, store, init: {"run": "this one"})
     ckpt = tmp_path / "checkpoints"
     ckpt.mkdir()
     for name in ("best.ckpt", "last.ckpt", "mine.ckpt", "notes.txt"):
