@@ -2,15 +2,14 @@
 
 Issue 17 asks whether more signal helps. The simulated cell (stage `collect`) gives 250
 training attempts in the dataset's layout, labelled by the simulator itself, at no cost
-to a real robot. Here a network is first fitted on them (`pretrain`: the train stage's
-own `fit`, same parameters, with its own validation split of the simulated attempts),
-and its weights then start every fold's fit of a cross-fit on the real attempts
-(`fit(init_state=...)`); the standardisation is re-estimated on each fold's real
-windows, only the network's weights carry over. Compared paired with the plain cross-fit
-of the same folds, this measures what the simulator's attempts add, with the same
-budget of epochs on the real ones.
-
-MiniRocket has no weights to carry over and is refused.
+to a real robot. Stage `crossfit_pretrain` first fits a network on them
+(`simulated_store`, then the train stage's own `fit` with the same parameters and its own
+validation split of the simulated attempts). The network's weights (`net_state`) then
+start every fold's fit of a cross-fit on the real attempts (`fit(init_state=...)`). The
+standardisation is re-estimated on each fold's real windows; only the network's weights
+carry over. Compared paired with the plain cross-fit of the same folds, this measures
+what the simulator's attempts add, with the same budget of epochs on the real ones.
+MiniRocket has no weights to carry over.
 """
 
 from __future__ import annotations
