@@ -2,9 +2,9 @@
 
 The acceptance test of the project: `dvc repro` runs every stage from fetch to the last
 figure with a small training configuration (`train=ci`, `ablation=ci`, `zoo=ci`, a
-few simulated attempts); every figure exists and is not blank; every results row has a reproduced
-value; afterwards `dvc status` is clean and a second `dvc repro` runs nothing. Skipped
-without the mirror; CI has it.
+few simulated attempts) from no lock; every figure exists and is not blank; every results
+row has a reproduced value; afterwards `dvc status` is clean and a second `dvc repro` runs
+nothing. Skipped without the mirror; CI has it.
 """
 
 from __future__ import annotations
@@ -38,6 +38,11 @@ CI_OVERRIDES = [
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory: pytest.TempPathFactory, mirror: Path) -> Path:
     repo = copy_project(tmp_path_factory.mktemp("project"))
+    # Every stage runs at CI size whatever the lock says. Without the paper's lock DVC
+    # re-reads and rewrites a lock that grows stage by stage instead of the paper's
+    # ~9,000 lines after each of ~60 stages (about 2.4 s a stage). The lock it writes is
+    # then the whole pipeline's, which the second repro and `dvc status` check.
+    (repo / "dvc.lock").unlink()
     from preempt import config
 
     params = config.compose(CI_OVERRIDES, config_dir=repo / "conf")
