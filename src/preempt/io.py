@@ -209,7 +209,8 @@ def _remove_stale(path: Path) -> None:
 
 
 def _new_temp(path: Path, directory: bool) -> Path:
-    """Create a fresh temporary sibling of `path` (a folder or an empty file), private mode."""
+    """Create a fresh temporary sibling of `path` (a folder or an empty file), private mode
+    until `_publish`."""
     for _ in range(100):
         tmp = _temp_name(path, "tmp")
         try:
@@ -221,6 +222,19 @@ def _new_temp(path: Path, directory: bool) -> Path:
             continue
         return tmp
     raise FileExistsError(f"{path}: no free temporary name")  # pragma: no cover
+
+
+def _umask() -> int:
+    """The process's umask (POSIX has no getter: set and restored at once)."""
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _publish(tmp: Path, directory: bool) -> None:
+    """Give a finished temporary the mode a plain create would have had (the umask
+    applied): private only while it is written, readable by a team once in place."""
+    os.chmod(tmp, (0o777 if directory else 0o666) & ~_umask())
 
 
 def _mark(directory: Path) -> None:
@@ -238,6 +252,7 @@ def atomic_path(path: str | Path) -> Iterator[Path]:
     tmp = _new_temp(path, directory=False)
     try:
         yield tmp
+        _publish(tmp, directory=False)
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
@@ -257,6 +272,7 @@ def atomic_dir(path: str | Path, *, force: bool = False) -> Iterator[Path]:
     try:
         yield tmp
         _mark(tmp)
+        _publish(tmp, directory=True)
         check_output_dir(path, force=force)
         if path.exists():
             old = _temp_name(path, "old")
