@@ -96,11 +96,13 @@ stages:
       - src/preempt/io.py
       - src/preempt/log.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/train.py
       - src/preempt/training/__init__.py
       - src/preempt/training/data.py
+      - src/preempt/training/epoch_log.py
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
       - src/preempt/training/run.py
@@ -165,6 +167,7 @@ stages:
       - src/preempt/io.py
       - src/preempt/log.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/ablation.py
@@ -175,6 +178,7 @@ stages:
       - src/preempt/training/__init__.py
       - src/preempt/training/aggregate.py
       - src/preempt/training/data.py
+      - src/preempt/training/epoch_log.py
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
       - src/preempt/training/run.py
@@ -345,6 +349,7 @@ stages:
         - src/preempt/errors.py
         - src/preempt/io.py
         - src/preempt/paths.py
+        - src/preempt/progress.py
         - src/preempt/schema.py
         - src/preempt/stages/__init__.py
         - src/preempt/stages/zoo_train.py
@@ -352,6 +357,7 @@ stages:
         - src/preempt/analysis/__init__.py
         - src/preempt/analysis/downstream.py
         - src/preempt/training/data.py
+        - src/preempt/training/epoch_log.py
         - src/preempt/training/fit.py
         - src/preempt/training/module.py
         - src/preempt/training/run.py
@@ -410,6 +416,7 @@ stages:
         - src/preempt/io.py
         - src/preempt/numfmt.py
         - src/preempt/paths.py
+        - src/preempt/progress.py
         - src/preempt/schema.py
         - src/preempt/stages/__init__.py
         - src/preempt/stages/crossfit.py
@@ -422,6 +429,7 @@ stages:
         - src/preempt/training/__init__.py
         - src/preempt/training/crossfit.py
         - src/preempt/training/data.py
+        - src/preempt/training/epoch_log.py
         - src/preempt/training/fit.py
         - src/preempt/training/module.py
         - src/preempt/training/zoo_params.py
@@ -512,6 +520,7 @@ stages:
         - src/preempt/models
         - src/preempt/numfmt.py
         - src/preempt/paths.py
+        - src/preempt/progress.py
         - src/preempt/schema.py
         - src/preempt/stages/__init__.py
         - src/preempt/stages/crossfit.py
@@ -519,6 +528,7 @@ stages:
         - src/preempt/training/__init__.py
         - src/preempt/training/crossfit.py
         - src/preempt/training/data.py
+        - src/preempt/training/epoch_log.py
         - src/preempt/training/extra_data.py
         - src/preempt/training/fit.py
         - src/preempt/training/module.py
@@ -606,6 +616,7 @@ stages:
         - src/preempt/models
         - src/preempt/numfmt.py
         - src/preempt/paths.py
+        - src/preempt/progress.py
         - src/preempt/schema.py
         - src/preempt/stages/__init__.py
         - src/preempt/stages/crossfit.py
@@ -614,6 +625,7 @@ stages:
         - src/preempt/training/__init__.py
         - src/preempt/training/crossfit.py
         - src/preempt/training/data.py
+        - src/preempt/training/epoch_log.py
         - src/preempt/training/extra_data.py
         - src/preempt/training/pretrain.py
         - src/preempt/training/fit.py
@@ -678,6 +690,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/io.py
       - src/preempt/paths.py
+      - src/preempt/progress.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/zoo.py
@@ -712,6 +725,7 @@ stages:
       - src/preempt/training/__init__.py
       - src/preempt/training/crossfit.py
       - src/preempt/training/data.py
+      - src/preempt/training/epoch_log.py
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
       - src/preempt/training/zoo_params.py
@@ -893,6 +907,7 @@ stages:
       - src/preempt/stages/sim_closed_loop.py
       - src/preempt/training/__init__.py
       - src/preempt/training/data.py
+      - src/preempt/training/epoch_log.py
       - src/preempt/training/fit.py
       - src/preempt/training/module.py
     params:

@@ -73,7 +73,8 @@ def _pretrain(args: argparse.Namespace, eff: dict[str, Any]) -> tuple[dict[str, 
         raise UserError(f"--sim-raw {args.sim_raw}: no such folder; run `dvc repro collect`")
     sim = pretrain.simulated_store(args.sim_raw, eff["data"])  # a bad file: its own report
     work = Path(args.work_dir) / PRETRAIN_DIR
-    metrics, trained = fit(eff, sim, work, progress=not args.no_progress)
+    desc = f"{args.name} {PRETRAIN_DIR}"
+    metrics, trained = fit(eff, sim, work, progress=not args.no_progress, desc=desc)
     success = sim.attempts["success"].to_numpy(dtype=bool)
     metrics |= {"sim_attempts": int(success.size), "sim_successes": int(success.sum())}
     return metrics, trained

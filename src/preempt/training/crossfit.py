@@ -186,7 +186,10 @@ def _fit_on(
 ) -> tuple[dict[str, Any], Any, float]:
     """(metrics, model, training seconds): `fit`'s own, which a resumed fit keeps."""
     view = restricted(store, ids, params["train"]["experiment"])
-    metrics, trained = fit(params, view, work_dir, progress=progress, init_state=init_state)
+    desc = f"{params['model']['name']} {work_dir.name}"  # e.g. 'paper_fcn fold_2'
+    metrics, trained = fit(
+        params, view, work_dir, progress=progress, init_state=init_state, desc=desc
+    )
     return metrics, trained, float(metrics["fit_wall_s"])
 
 

@@ -45,6 +45,7 @@ from preempt.training.data import (
     split,
     window_starts,
 )
+from preempt.training.epoch_log import EpochLog
 from preempt.training.module import WindowLitModule, evaluation_metrics
 
 log = logging.getLogger(__name__)
@@ -91,10 +92,12 @@ def fit(
     live_dir: Path | None = None,
     progress: bool = True,
     init_state: dict[str, torch.Tensor] | None = None,
+    desc: str | None = None,
 ) -> tuple[dict[str, Any], Any]:
     """Train one model; returns (metrics, trained LightningModule or rocket model).
     `init_state`: network weights to start from instead of the seeded initialisation
-    (fine-tuning a pretrained network, `preempt.training.pretrain`)."""
+    (fine-tuning a pretrained network, `preempt.training.pretrain`). `desc` names the fit
+    in its epoch lines when there is no bar (default: the model's name)."""
     seed = int(params["seed"])
     tcfg, mcfg = params["train"], params["model"]
     pl.seed_everything(seed, workers=True, verbose=False)
@@ -120,7 +123,7 @@ def fit(
         seed=seed,
     )
     ckpt_dir = work_dir / CHECKPOINT_DIR
-    checkpoint, callbacks = _callbacks(tcfg, ckpt_dir, progress)
+    checkpoint, callbacks = _callbacks(tcfg, ckpt_dir, progress, desc or str(mcfg["name"]))
     clock = WallClock()
     callbacks.append(clock)
     last = ckpt_dir / "last.ckpt"
@@ -192,7 +195,7 @@ def _datamodule(params: dict[str, Any], store: StoreLike) -> WindowDataModule:
 
 
 def _callbacks(
-    tcfg: dict[str, Any], ckpt_dir: Path, progress: bool
+    tcfg: dict[str, Any], ckpt_dir: Path, progress: bool, desc: str
 ) -> tuple[ModelCheckpoint, list[Any]]:
     """The monitored (best) checkpoint, and every callback of the run."""
     checkpoint = ModelCheckpoint(
@@ -211,6 +214,8 @@ def _callbacks(
     callbacks: list[Any] = [checkpoint, latest]
     if progress:
         callbacks.append(TQDMProgressBar(refresh_rate=10))
+    else:  # `--no-progress` (dvc repro): log lines instead of a bar
+        callbacks.append(EpochLog(desc, str(tcfg["monitor"])))
     if tcfg["early_stopping_patience"]:
         callbacks.append(
             EarlyStopping(
