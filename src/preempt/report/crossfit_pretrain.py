@@ -5,14 +5,14 @@ the simulated attempts pretrained on, the out-of-fold AUCs with and without pret
 and the paired differences (pretrained − from scratch) of Eq. 1 with the paper's rule on
 the out-of-fold traces and, with the fold ensembles, on verification. Rows
 pretrain_sim_attempts, pretrain_oof_window_auc, pretrain_vs_base_oof_eq1_s,
-pretrain_vs_base_eq1_s, as the extra-data ablation's (`preempt.report.crossfit_extra`).
+pretrain_vs_base_eq1_s, built as the extra-data ablation's (`preempt.report.paired`).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from preempt.report.crossfit_extra import Arm, comparison_rows, comparison_section, fmt_s
+from preempt.report.paired import Arm, comparison_rows, comparison_section, fmt_s
 from preempt.report.rows import Fragment, Row, Section
 
 #: the metrics key this section reads (not `crossfit_*`: those are the zoo's cross-fits)
