@@ -4,6 +4,7 @@ PYTHON ?= python3.11
 VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
+PLOTS_PAGE := $(VENV)/share/preempt/dvc_plots.html
 # Use the offline mirror beside the project when there is one and the user named none.
 MIRROR_DEFAULT := $(abspath ../shared/datasets)
 export PREEMPT_DATA_MIRROR ?= $(if $(wildcard $(MIRROR_DEFAULT)),$(MIRROR_DEFAULT),)
@@ -13,7 +14,7 @@ export PATH := $(abspath $(BIN)):$(PATH)
 
 .PHONY: install repro repro-paper paper-stages remote test check lint format bench clean-venv
 
-install: $(STAMP)
+install: $(STAMP) $(PLOTS_PAGE)
 
 $(STAMP): pyproject.toml constraints.txt
 	@command -v dot >/dev/null 2>&1 || { \
@@ -29,6 +30,19 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q -c constraints.txt torch==2.13.0
 	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
+
+# `dvc plots show`'s page with Vega, Vega-Lite and Vega-Embed inlined, so it draws offline
+# (.dvc/config plots.html_template): pinned npm tarballs, fetched with npm (Debian's
+# package where missing) and checked by preempt.offline_plots.
+$(PLOTS_PAGE): src/preempt/offline_plots.py src/preempt/offline_plots.html | $(STAMP)
+	@command -v npm >/dev/null 2>&1 || { \
+	  if [ "$$(id -u)" = 0 ] && command -v apt-get >/dev/null 2>&1; then \
+	    echo "installing npm from Debian's packages"; \
+	    (apt-get install -y -q npm >/dev/null 2>&1 || \
+	     (apt-get update -q >/dev/null && apt-get install -y -q npm >/dev/null)) || \
+	     echo "warning: could not install npm"; \
+	  else echo "warning: npm missing; install it (apt-get install npm)"; fi; }
+	$(BIN)/python -m preempt.offline_plots --out $@ --tarballs $(VENV)/share/preempt/npm
 
 repro: $(STAMP)
 	$(BIN)/dvc repro
@@ -68,7 +82,7 @@ format: $(STAMP)
 TEST_WORKERS ?= 2
 TEST_THREADS := OMP_NUM_THREADS=1 MKL_NUM_THREADS=1
 XDIST = $(if $(filter 0,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile --no-loadscope-reorder)
-test: lint
+test: lint $(PLOTS_PAGE)
 	$(TEST_THREADS) $(BIN)/pytest $(XDIST)
 
 # the fast lane while working: lint + every test not marked slow
