@@ -1713,26 +1713,34 @@ stages:
 
   fig_threshold:
     cmd: preempt figure fig_threshold --out paper_figures/fig_threshold --params params.yaml
-      --input curves=metrics/zoo_curves.json --input stats=metrics/experiment_stats.json
-      --input detect=metrics/detect.json
+      --input curves=metrics/zoo_curves.json --input zoo=metrics/zoo.json
+      --input stats=metrics/experiment_stats.json --input detect=metrics/detect.json
     deps:
       - metrics/zoo_curves.json
+      - metrics/zoo.json
       - metrics/experiment_stats.json
       - metrics/detect.json
       - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/experiment_stats.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/figures/threshold.py
+      - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/vocabulary.py
     params:
       - figures
+      - data.sample_period_s
     outs:
       - paper_figures/fig_threshold.png:
           cache: false

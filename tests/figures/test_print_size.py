@@ -1,4 +1,4 @@
-"""Every registered figure prints at its stated width with text of at least 7 pt.
+"""Every registered figure prints at its stated width, at most 9 in tall, text >= 7 pt.
 
 Measured from the saved PDF in `paper_figures/` (page size and every drawn glyph run's
 font size, `preempt.figures.print_size`), the file a reader prints. The committed files
@@ -16,7 +16,7 @@ import pytest
 
 from preempt.figures.print_size import PrintSize, measure_pdf, print_problems, stream_font_sizes
 from preempt.figures.registry import FIGURES, OUT_DIR
-from preempt.figures.style import MIN_FONT_PT, PRINT_WIDTHS, Style, save_figure
+from preempt.figures.style import MAX_HEIGHT_IN, MIN_FONT_PT, PRINT_WIDTHS, Style, save_figure
 from preempt.paths import PROJECT_ROOT
 
 #: Figures not yet redrawn at print size (issue 15): shrink as they land. Strict xfail,
@@ -43,7 +43,7 @@ def test_every_figure_prints_at_its_width_with_legible_text(name: str) -> None:
     pdf = PROJECT_ROOT / OUT_DIR / f"{name}.pdf"
     size = measure_pdf(pdf)
     assert size.min_font_pt is not None, f"{pdf}: no text found"
-    problems = print_problems(size, PRINT_WIDTHS[figure.width], MIN_FONT_PT)
+    problems = print_problems(size, PRINT_WIDTHS[figure.width], MIN_FONT_PT, MAX_HEIGHT_IN)
     assert not problems, f"{pdf} ({figure.width} column): {'; '.join(problems)}"
 
 
@@ -72,6 +72,20 @@ def test_the_measurement_reads_width_and_smallest_text(tmp_path: Path) -> None:
     assert small.min_font_pt == pytest.approx(5.5)
     assert print_problems(small, 3.5, MIN_FONT_PT) == ["text of 5.5 pt, under 7 pt"]
     plt.close("all")
+
+
+def test_a_figure_over_the_height_rule_is_named(tmp_path: Path) -> None:
+    style = Style(dpi=50, formats=("png", "pdf"))
+    fig, ax = style.figure(figsize=(3.0, 9.5))
+    ax.set_xlabel("time (s)")
+    for y, va in ((0.0, "bottom"), (1.0, "top")):  # the tight box keeps the full height
+        fig.text(0.5, y, "edge", va=va)
+    tall = measure_pdf(save_figure(fig, tmp_path / "tall", style)["pdf"])
+    assert print_problems(tall, 3.5, MIN_FONT_PT) == []  # no height rule asked for
+    problems = print_problems(tall, 3.5, MIN_FONT_PT, MAX_HEIGHT_IN)
+    assert len(problems) == 1 and "tall, over 9.00 in" in problems[0]
+    with pytest.raises(ValueError, match=r"at most 9\.0 in"):
+        style.print_figure("double", MAX_HEIGHT_IN + 0.5)
 
 
 def test_text_beyond_the_edge_widens_the_saved_figure(tmp_path: Path) -> None:

@@ -124,12 +124,17 @@ def measure_pdf(path: Path) -> PrintSize:
     )
 
 
-def print_problems(size: PrintSize, width_in: float, min_font_pt: float) -> list[str]:
-    """What keeps a saved figure from printing at `width_in` with text >= `min_font_pt`
-    (empty: it prints as stated). A hundredth of an inch/point absorbs rounding."""
+def print_problems(
+    size: PrintSize, width_in: float, min_font_pt: float, max_height_in: float = math.inf
+) -> list[str]:
+    """What keeps a saved figure from printing at `width_in`, at most `max_height_in`
+    tall, with text >= `min_font_pt` (empty: it prints as stated). A hundredth of an
+    inch/point absorbs rounding."""
     problems = []
     if size.width_in > width_in + 0.01:
         problems.append(f"{size.width_in:.2f} in wide, over its {width_in:.2f} in")
+    if size.height_in > max_height_in + 0.01:
+        problems.append(f"{size.height_in:.2f} in tall, over {max_height_in:.2f} in")
     if size.min_font_pt is not None and size.min_font_pt < min_font_pt - 0.01:
         problems.append(f"text of {size.min_font_pt:.1f} pt, under {min_font_pt:.0f} pt")
     return problems

@@ -103,9 +103,11 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
             "threshold",
             {
                 "curves": "metrics/zoo_curves.json",
+                "zoo": "metrics/zoo.json",
                 "stats": "metrics/experiment_stats.json",
                 "detect": "metrics/detect.json",
             },
+            ("data.sample_period_s",),
         ),
         "fig_calibration": Figure(
             "calibration",

@@ -48,6 +48,8 @@ DOUBLE_COLUMN_IN = 7.2
 PRINT_WIDTHS = {"single": SINGLE_COLUMN_IN, "double": DOUBLE_COLUMN_IN}
 #: The smallest text (pt) a figure may carry at its print width (tests/figures/test_print_size).
 MIN_FONT_PT = 7.0
+#: The tallest a figure may print (in): a page's text block less room for the caption.
+MAX_HEIGHT_IN = 9.0
 
 #: Okabe & Ito (2008), the colour-blind-safe qualitative palette.
 OKABE_ITO = {
@@ -117,6 +119,16 @@ def read_json(path: Path, what: str) -> Any:
         raise FigureInputError(f"{path}: cannot read {what} ({err}); run its stage") from err
 
 
+def print_size(width: str, height_in: float) -> tuple[float, float]:
+    """(width, height) in inches of a figure printed at `width` (`single` or `double`),
+    refused over the height rule."""
+    if width not in PRINT_WIDTHS:
+        raise ValueError(f"print width {width!r}: one of {sorted(PRINT_WIDTHS)}")
+    if height_in > MAX_HEIGHT_IN:
+        raise ValueError(f"print height {height_in} in: at most {MAX_HEIGHT_IN} in")
+    return PRINT_WIDTHS[width], height_in
+
+
 @dataclass(frozen=True)
 class Style:
     """Colours, fonts and output settings of every figure (config group `figures`)."""
@@ -180,10 +192,14 @@ class Style:
         Constrained layout keeps labels inside the stated width, so the saved (tight)
         figure is no wider than the column it is printed in and its fonts print as set.
         """
-        if width not in PRINT_WIDTHS:
-            raise ValueError(f"print width {width!r}: one of {sorted(PRINT_WIDTHS)}")
         kwargs.setdefault("layout", "constrained")
-        return self.figure(figsize=(PRINT_WIDTHS[width], height_in), **kwargs)
+        return self.figure(figsize=print_size(width, height_in), **kwargs)
+
+    def print_canvas(self, width: str, height_in: float) -> Figure:
+        """An empty figure at a print width and height, for panels laid out by a
+        gridspec of its own (constrained layout, as `print_figure`)."""
+        plt.rcParams.update(self.rc())
+        return plt.figure(figsize=print_size(width, height_in), layout="constrained")
 
     def rc(self) -> dict[str, Any]:
         """matplotlib rc settings: legible fonts, no top/right spines, light grid."""

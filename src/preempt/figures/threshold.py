@@ -1,35 +1,50 @@
 """Predicted preemptive makespan against the decision threshold (stage fig_threshold).
 
-Inputs (`--input KEY=PATH`):
-- `curves` (required): metrics/zoo_curves.json (stage zoo): per model, Eq. 1's predicted
-  makespan (derived chain, unit step) against the threshold on the reactive verification
-  set (start offset 0, the paper's start) and the cross-validated curve on the training
-  experiment's validation split, plus each model's paper-rule and CV-selected points;
-- `stats` (optional): metrics/experiment_stats.json: the authors' detector, measured in
-  the preemptive experiment (`preemptive.makespan_mean_s`, 83.4 s);
-- `detect` (optional): metrics/detect.json `bounds`: the reactive bound (no predictor)
-  above and the oracle (always right, at the first window) below; the unit-step forms
-  (`reactive_step1_s`, `oracle_step1_s`) are drawn where present, like for like with the
-  unit-step curves, else `reactive_s` / `oracle_s`. Without the file the bounds are
-  left out (and the legend says so).
+Inputs (`--input KEY=PATH`, all required):
+- `curves`: metrics/zoo_curves.json (stage zoo): per model, Eq. 1's predicted makespan
+  (derived chain, unit step) against the threshold on the reactive verification set
+  (from contact, the paper's start) and the cross-validated curve on the training
+  experiment, plus each model's paper-rule and CV-chosen points;
+- `zoo`: metrics/zoo.json (stage zoo): the same points' 95 % bootstrap intervals over
+  episodes (`verification_intervals`, the replicates of `results.md`), the zoo's choice
+  with its interval, and its paired difference to the paper's FCN at θ 0.90;
+- `stats`: metrics/experiment_stats.json: the authors' detector, measured in the
+  preemptive experiment (mean and its bootstrap interval);
+- `detect`: metrics/detect.json `bounds`: the reactive bound (no predictor) above and the
+  oracle (always right, at the first window) below; the unit-step forms are drawn where
+  present, like for like with the unit-step curves.
 
-Left: the reference model (zoo.reference, the paper's FCN): verification curve, CV curve, and
-the points: the authors' detector, ours at 0.90, ours with the CV-optimised rule, the
-best of the zoo. Right: every zoo model's verification curve, with its CV-selected
-threshold marked. Thresholds where Eq. 1 is undefined (every success aborted) are gaps.
+A: the reference model (zoo.reference, the paper's FCN): verification and CV curves, the
+bounds, the authors' measured detector, its points at θ 0.90 and at the CV-chosen rule.
+B: every zoo model's verification curve with its CV-chosen threshold; a curve above the
+common y range is marked on the top edge and named. C: every model's predicted makespan
+at θ 0.90 and at its CV-chosen rule, and the zoo's choice, each with its interval. The
+curves themselves carry none: the zoo stage writes replicates only at those points.
+Thresholds where Eq. 1 is undefined (every success aborted) are gaps.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from preempt.figures.style import OKABE_ITO, FigureInputError, Style, read_json, save_figure
+from preempt import config
+from preempt.figures.style import (
+    OKABE_ITO,
+    FigureInputError,
+    Style,
+    read_json,
+    require_inputs,
+    save_figure,
+)
+from preempt.figures.uncertainty import INTERVAL_WORDS
+from preempt.vocabulary import decision_period_name, model_name, rule_name
 
-#: zoo model colours and dashes (right panel), in zoo order; the paper FCN is "ours";
+#: zoo model colours and dashes (panels B and C), in zoo order; the paper FCN is "ours";
 #: orange, blue and green are left to the reactive, preemptive and oracle lines
 ZOO_LINES = (
     ("reddish_purple", "-"),
@@ -39,12 +54,45 @@ ZOO_LINES = (
     ("yellow", "-"),
     ("black", ":"),
 )
+#: marker per rule: the paper's θ 0.90 hollow circle, the CV-chosen rule a diamond
+RULE_MARKERS = {"paper_rule": "o", "cv_rule": "D"}
 
 
-def _bounds(detect: dict[str, Any] | None) -> dict[str, tuple[float, str]]:
-    """{'reactive': (s, label), 'oracle': (s, label)} from detect.json's bounds, if any."""
+@dataclass(frozen=True)
+class Point:
+    """One model's predicted makespan at one rule, with its bootstrap interval."""
+
+    label: str
+    value_s: float
+    low_s: float
+    high_s: float
+    colour: str
+    marker: str
+
+
+def _mark(
+    ax: Any, x: float | None, y: float | None, marker: str, colour: str, label: str | None = None
+) -> None:
+    """One point: hollow (white inside, so a line under it does not show through), filled
+    for the measured detector (square) and the zoo's choice (star)."""
+    filled = marker in ("*", "s")
+    ax.scatter(
+        [] if x is None else [x],
+        [] if y is None else [y],
+        marker=marker,
+        s=40 if marker == "*" else 22,
+        facecolor=colour if filled else "white",
+        edgecolor=colour,
+        linewidths=1.2,
+        zorder=5,
+        label=label,
+    )
+
+
+def _bounds(detect: dict[str, Any]) -> dict[str, tuple[float, str]]:
+    """{'reactive': (s, label), 'oracle': (s, label)} from detect.json's bounds."""
     out: dict[str, tuple[float, str]] = {}
-    b = (detect or {}).get("bounds") or {}
+    b = detect.get("bounds") or {}
     for key in ("reactive", "oracle"):
         for name, form in ((f"{key}_step1_s", "1 s step"), (f"{key}_s", "continuous")):
             if isinstance(b.get(name), int | float):
@@ -57,150 +105,258 @@ def _y(values: list[float | None]) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
 
 
-#: zoo model names as the figure prints them (the config's names are code)
-MODEL_NAMES = {
-    "paper_fcn": "paper's FCN",
-    "khanna_fcn": "Khanna & Narayan FCN",
-    "gru": "GRU",
-    "transformer": "transformer",
-    "minirocket": "MiniRocket + ridge",
-}
-RULE_NAMES = {"paper": "θ 0.90 from contact", "cv": "CV-chosen θ and start"}
-
-
-def model_name(name: str) -> str:
-    """A zoo model's printed name (the config name where none is set); a cross-fitted
-    entry NAME@DEPLOYED (`preempt.analysis.zoo.evaluate_crossfit`) as `name, deployed`."""
-    base, _, deployed = name.partition("@")
-    printed = MODEL_NAMES.get(base, base)
-    return f"{printed}, {deployed}" if deployed else printed
-
-
 def single_models(models: dict[str, Any]) -> dict[str, Any]:
     """The zoo_train models of the curves, without their cross-fitted NAME@DEPLOYED
-    entries: one line per model keeps the right panel readable (the cross-fits are rows
-    of the zoo's table)."""
+    entries: one line per model keeps panel B readable (the cross-fits are rows of the
+    zoo's table; the chosen one is in panel C)."""
     return {k: v for k, v in models.items() if "@" not in k}
 
 
-def make(
-    curves: dict[str, Any],
-    authors_s: float | None,
-    bounds: dict[str, tuple[float, str]],
-    out: Path,
-    style: Style,
-) -> dict[str, Path]:
-    """Both panels at double-column width, one y range for both that no curve leaves."""
-    models = curves.get("models") or {}
-    fcn = curves.get("reference")
-    if fcn not in models:
-        fcn = next(iter(models), None)
-    if fcn is None:
-        raise FigureInputError("zoo_curves.json has no model; run stage zoo")
-    # the legends get their own row: under the panels they would overlap each other
-    fig, grid = style.print_figure(
-        "double", 4.6, nrows=2, ncols=2, gridspec_kw={"height_ratios": [2.5, 1.35]}
+def _colour(k: int) -> tuple[str, str]:
+    colour_name, dash = ZOO_LINES[k % len(ZOO_LINES)]
+    return OKABE_ITO[colour_name], dash
+
+
+def points(curves: dict[str, Any], zoo: dict[str, Any], sample_period_s: float) -> list[Point]:
+    """Panel C's rows: each single model at θ 0.90 and at its CV rule, then the zoo's
+    choice; the intervals from zoo.json, whose values must be the curves' points."""
+    out: list[Point] = []
+    summaries = zoo.get("models") or {}
+    for k, (key, entry) in enumerate(single_models(curves.get("models") or {}).items()):
+        colour, _ = _colour(k)
+        for rule, marker in RULE_MARKERS.items():
+            drawn = entry[rule]
+            if drawn.get("verification_s") is None:
+                continue
+            try:
+                eq1 = summaries[key][rule]["verification_intervals"]["eq1"]
+            except (KeyError, TypeError) as err:
+                raise FigureInputError(
+                    f"zoo.json lacks models.{key}.{rule}.verification_intervals; rerun stage zoo"
+                ) from err
+            if not np.isclose(eq1["value_s"], drawn["verification_s"], rtol=1e-9):
+                raise FigureInputError(
+                    f"zoo.json and zoo_curves.json disagree on {key} {rule} "
+                    f"({eq1['value_s']} vs {drawn['verification_s']}); rerun stage zoo"
+                )
+            words = rule_name(
+                drawn["threshold"], int(drawn.get("start_offset_samples", 0)), sample_period_s
+            )
+            prefix = "" if rule == "paper_rule" else "CV-chosen "
+            lo, hi = eq1["ci_s"]
+            out.append(
+                Point(f"{model_name(key)}, {prefix}{words}", eq1["value_s"], lo, hi, colour, marker)
+            )
+    best = zoo.get("best") or {}
+    if best.get("verification_eq1_s") is not None:
+        words = rule_name(
+            best.get("threshold"), int(best.get("start_offset_samples", 0)), sample_period_s
+        )
+        out.append(
+            Point(
+                f"the zoo's choice: {model_name(best['model'])}, {words}",
+                best["verification_eq1_s"],
+                best["verification_eq1_ci_low_s"],
+                best["verification_eq1_ci_high_s"],
+                OKABE_ITO["black"],
+                "*",
+            )
+        )
+    return out
+
+
+def _paired_text(zoo: dict[str, Any]) -> str | None:
+    """The zoo's choice against the paper's FCN at θ 0.90, paired over the replicates."""
+    d = (zoo.get("best_vs_paper_rule") or {}).get("eq1")
+    if not d:
+        return None
+    lo, hi = d["ci_s"]
+    return (
+        f"the zoo's choice − paper's FCN at θ 0.90: {d['value_s']:+.1f} s "
+        f"(paired 95 % interval {lo:+.1f} to {hi:+.1f} s)"
     )
-    (ax, bx), (ax_key, bx_key) = grid
-    bx.sharey(ax)
-    bx.tick_params(labelleft=False)
+
+
+def _reference_panel(
+    ax: Any,
+    m: dict[str, Any],
+    bounds: dict[str, tuple[float, str]],
+    authors: tuple[float, float, float] | None,
+    style: Style,
+    sample_period_s: float,
+) -> list[float]:
+    """Panel A; returns the values its y range must hold."""
     ours = style.policy("ours")
-    m = models[fcn]
     c = m["curves"]
     thr = np.asarray(c["thresholds"], dtype=float)
-    name = model_name(fcn)
-    ax.plot(thr, _y(c["verification_offset0_s"]), color=ours, lw=1.4, label="verification set")
-    ax.plot(thr, _y(c["training_cv_s"]), color=ours, lw=1.1, ls="--", label="training set, CV")
-    top = list(_y(c["verification_offset0_s"]))
-    if "reactive" in bounds:
-        v, form = bounds["reactive"]
-        ax.axhline(v, color=style.policy("reactive"), lw=1.0, label=f"reactive ({form})")
-        top.append(v)
-    if "oracle" in bounds:
-        v, form = bounds["oracle"]
-        ax.axhline(v, color=style.policy("oracle"), lw=1.0, label=f"oracle ({form})")
-    if not bounds:
-        ax.plot([], [], " ", label="bounds: not in detect.json")
-    # hollow markers, largest first, so a point that coincides with another stays visible
-    pts = []
-    if authors_s is not None:
-        pts.append(
-            (0.9, authors_s, "authors' detector (measured)", style.policy("preemptive"), "s")
+    verification = _y(c["verification_offset0_s"])
+    ax.plot(thr, verification, color=ours, lw=1.4, label="verification set")
+    ax.plot(
+        thr,
+        _y(c["training_cv_s"]),
+        color=ours,
+        lw=1.1,
+        ls="--",
+        label="training set (cross-validated)",
+    )
+    top = list(verification)
+    for key in ("reactive", "oracle"):
+        if key in bounds:
+            v, form = bounds[key]
+            ax.axhline(v, color=style.policy(key), lw=1.0, label=f"{key} bound ({form})")
+            top.append(v)
+    if authors is not None:
+        ax.axhline(
+            authors[0],
+            color=style.policy("preemptive"),
+            lw=1.0,
+            ls=":",
+            label="authors' detector, measured",
         )
-    p, o = m["paper_rule"], m["cv_rule"]
-    if p["verification_s"] is not None:
-        pts.append((p["threshold"], p["verification_s"], "ours at θ 0.90", ours, "o"))
-    if o["verification_s"] is not None:
-        label = f"ours, CV θ {o['threshold']:.2f} (+{o['start_offset_samples']} samples)"
-        pts.append((o["threshold"], o["verification_s"], label, ours, "D"))
-    best = curves.get("best")
-    if best is not None and best.get("verification_eq1_s") is not None:
-        rule = RULE_NAMES.get(best["rule"], best["rule"])
-        label = f"best of zoo ({model_name(best['model'])}, {rule})"
-        pts.append((best["threshold"], best["verification_eq1_s"], label, OKABE_ITO["black"], "*"))
-    for x, yv, label, colour, marker in pts:
-        filled = marker in ("s", "*")
-        ax.scatter(
-            [x],
-            [yv],
-            marker=marker,
-            s={"o": 90, "D": 45, "s": 40, "*": 45}[marker],
-            facecolor=colour if filled else "none",
-            edgecolor=colour,
-            linewidths=1.3,
-            zorder=6 if marker == "*" else 5,
-            label=label,
-        )
-        top.append(yv)
+        top.append(authors[0])
+    for rule, marker in RULE_MARKERS.items():
+        p = m[rule]
+        if p.get("verification_s") is None:
+            continue
+        words = rule_name(p["threshold"], int(p.get("start_offset_samples", 0)), sample_period_s)
+        label = f"at {words}" if rule == "paper_rule" else f"at its CV-chosen {words}"
+        _mark(ax, p["threshold"], p["verification_s"], marker, ours, label)
     ax.set_xlabel("decision threshold θ (probability)")
     ax.set_ylabel("predicted preemptive makespan (s)")
-    ax.set_title(f"{name}: Eq. 1 against θ", loc="left")
-    _legend_below(ax, ax_key)
-    off_scale: list[tuple[str, np.ndarray, np.ndarray, str]] = []
+    ax.set_title("A  paper's FCN: Eq. 1 against θ", loc="left")
+    return top
+
+
+def _models_panel(
+    bx: Any,
+    models: dict[str, Any],
+    bounds: dict[str, tuple[float, str]],
+    style: Style,
+    sample_period_s: float,
+) -> list[tuple[str, np.ndarray, np.ndarray, str]]:
+    """Panel B; returns each model's curve for the off-scale note."""
+    curves = []
     for k, (key, entry) in enumerate(single_models(models).items()):
+        colour, dash = _colour(k)
         cc = entry["curves"]
-        colour_name, dash = ZOO_LINES[k % len(ZOO_LINES)]
-        colour = OKABE_ITO[colour_name]
         x = np.asarray(cc["thresholds"], dtype=float)
         yv = _y(cc["verification_offset0_s"])
-        bx.plot(x, yv, color=colour, lw=1.2, ls=dash, label=f"{model_name(key)} ({_period(entry)})")
-        off_scale.append((model_name(key), x, yv, colour))
+        period = decision_period_name(int(entry.get("decision_period", 1)), sample_period_s)
+        bx.plot(x, yv, color=colour, lw=1.2, ls=dash, label=f"{model_name(key)} ({period})")
+        curves.append((model_name(key), x, yv, colour))
         sel = entry["cv_rule"]
-        if sel["verification_s"] is not None:
-            bx.scatter(
-                [sel["threshold"]],
-                [sel["verification_s"]],
-                color=colour,
-                marker="D",
-                s=25,
-                zorder=5,
-            )
-    if "reactive" in bounds:
-        bx.axhline(bounds["reactive"][0], color=style.policy("reactive"), lw=1.0)
-    if "oracle" in bounds:
-        bx.axhline(bounds["oracle"][0], color=style.policy("oracle"), lw=1.0)
-    if authors_s is not None:
-        bx.axhline(
-            authors_s, color=style.policy("preemptive"), lw=1.0, ls=":", label="authors' detector"
-        )
-    bx.scatter([], [], color="0.3", marker="D", s=25, label="its CV-chosen θ")
+        if sel.get("verification_s") is not None:
+            _mark(bx, sel["threshold"], sel["verification_s"], "D", colour)
+    for key in ("reactive", "oracle"):
+        if key in bounds:
+            bx.axhline(bounds[key][0], color=style.policy(key), lw=1.0)
+    _mark(bx, None, None, "D", "0.3", "its CV-chosen θ")
     bx.set_xlabel("decision threshold θ (probability)")
-    bx.set_title("every model, reactive verification set", loc="left")
-    _legend_below(bx, bx_key)
-    # the range of the left panel's curves and points; a zoo curve above it is named
-    finite = [v for v in top if v is not None and np.isfinite(v)]
-    y_top = 1.15 * max(finite) if finite else 200.0
-    ax.set_ylim(0, y_top)
-    _name_off_scale(bx, off_scale, y_top)
-    ax.set_xlim(float(thr.min()) - 0.01, 1.005)
-    bx.set_xlim(float(thr.min()) - 0.01, 1.005)
-    return save_figure(fig, out, style)
+    bx.set_title("B  every model, reactive verification set", loc="left")
+    return curves
+
+
+def _points_panel(
+    cx: Any,
+    rows: list[Point],
+    bounds: dict[str, tuple[float, str]],
+    authors: tuple[float, float, float] | None,
+    style: Style,
+    note: str | None,
+) -> None:
+    """Panel C: every point with its interval, the measured detector and the bounds."""
+    entries = [*rows]
+    if authors is not None:
+        v, lo, hi = authors
+        entries.append(
+            Point(
+                "authors' detector, measured preemptive mean",
+                v,
+                lo,
+                hi,
+                style.policy("preemptive"),
+                "s",
+            )
+        )
+    y = np.arange(len(entries))[::-1]
+    for yi, p in zip(y, entries, strict=True):
+        cx.errorbar(
+            p.value_s,
+            yi,
+            xerr=[[p.value_s - p.low_s], [p.high_s - p.value_s]],
+            fmt="none",
+            ecolor=p.colour,
+            lw=1.1,
+            capsize=2,
+        )
+        _mark(cx, p.value_s, yi, p.marker, p.colour)
+    for key in ("reactive", "oracle"):
+        if key in bounds:
+            cx.axvline(bounds[key][0], color=style.policy(key), lw=1.0)
+            cx.text(
+                bounds[key][0],
+                len(entries) - 0.1,
+                f" {key} bound",
+                color=style.policy(key),
+                ha="left",
+                va="center",
+                fontsize=style.small_font,
+            )
+    cx.set_yticks(y, [p.label for p in entries], fontsize=style.small_font)
+    cx.set_ylim(-0.7, len(entries) + 0.3)  # the top row names the bounds
+    cx.set_xlabel(
+        f"predicted preemptive makespan (s); bars: {INTERVAL_WORDS['episodes']}"
+        + (f"\n{note}" if note else ""),
+        loc="right",
+    )
+    cx.set_title("C  every model at θ 0.90 and at its CV-chosen rule", loc="left")
 
 
 def _legend_below(ax: Any, key: Any) -> None:
     """`ax`'s legend, in the empty axes `key` under it."""
     key.axis("off")
-    key.legend(*ax.get_legend_handles_labels(), loc="upper left", frameon=False)
+    key.legend(*ax.get_legend_handles_labels(), loc="upper left", frameon=False, borderaxespad=0.0)
+
+
+def make(
+    curves: dict[str, Any],
+    zoo: dict[str, Any],
+    authors: tuple[float, float, float] | None,
+    bounds: dict[str, tuple[float, str]],
+    out: Path,
+    style: Style,
+    sample_period_s: float,
+) -> dict[str, Path]:
+    """Three panels at double-column width; A and B share one y range no point leaves."""
+    models = curves.get("models") or {}
+    fcn = curves.get("reference")
+    if fcn not in models:
+        raise FigureInputError(
+            f"zoo_curves.json has no curves of its reference model {fcn!r}; run stage zoo"
+        )
+    rows = points(curves, zoo, sample_period_s)
+    top_in, c_in = 3.4, 0.19 * (len(rows) + 2) + 0.75
+    fig = style.print_canvas("double", top_in + c_in)
+    upper, lower = fig.subfigures(2, 1, height_ratios=[top_in, c_in])
+    grid = upper.add_gridspec(2, 2, height_ratios=[2.35, 1.05])
+    ax, bx = upper.add_subplot(grid[0, 0]), upper.add_subplot(grid[0, 1])
+    ax_key, bx_key = upper.add_subplot(grid[1, 0]), upper.add_subplot(grid[1, 1])
+    cx = lower.add_subplot()
+    bx.sharey(ax)
+    bx.tick_params(labelleft=False)
+    top = _reference_panel(ax, models[fcn], bounds, authors, style, sample_period_s)
+    _legend_below(ax, ax_key)
+    off_scale = _models_panel(bx, models, bounds, style, sample_period_s)
+    _legend_below(bx, bx_key)
+    finite = [v for v in top if np.isfinite(v)]
+    y_top = 1.15 * max(finite) if finite else 200.0
+    ax.set_ylim(0, y_top)
+    _name_off_scale(bx, off_scale, y_top)
+    thr = np.asarray(models[fcn]["curves"]["thresholds"], dtype=float)
+    for a in (ax, bx):
+        a.set_xlim(float(thr.min()) - 0.01, 1.005)
+    _points_panel(cx, rows, bounds, authors, style, _paired_text(zoo))
+    return save_figure(fig, out, style)
 
 
 def _name_off_scale(
@@ -225,35 +381,46 @@ def _name_off_scale(
         )
         lines.append(
             (
-                f"▲ {name} above {y_top:.0f} s for θ {lo:.2f}–{hi:.2f} "
-                f"(peak {y[peak]:.0f} s at θ {x[peak]:.2f})",
+                f"▲ {name} above {y_top:.0f} s for θ {lo:.2f}–{hi:.2f}\n"
+                f"   (peak {y[peak]:.0f} s at θ {x[peak]:.2f})",
                 colour,
             )
         )
     for k, (text, colour) in enumerate(lines):
-        ax.text(0.03, 0.04 + 0.07 * k, text, transform=ax.transAxes, color=colour, va="bottom")
+        ax.text(
+            0.03,
+            0.04 + 0.14 * k,
+            text,
+            transform=ax.transAxes,
+            color=colour,
+            va="bottom",
+            ha="left",
+        )
 
 
-def _period(entry: dict[str, Any]) -> str:
-    k = int(entry.get("decision_period", 1))
-    return "every step" if k == 1 else f"every {k} steps"
+def _authors(stats: dict[str, Any]) -> tuple[float, float, float] | None:
+    """The measured preemptive mean makespan and its bootstrap interval, if stated."""
+    p = stats.get("preemptive") or {}
+    if p.get("makespan_mean_s") is None or not p.get("makespan_mean_ci_s"):
+        return None
+    lo, hi = p["makespan_mean_ci_s"]
+    return float(p["makespan_mean_s"]), float(lo), float(hi)
 
 
 def draw(
     name: str, inputs: Mapping[str, Path], out: Path, style: Style, params: Mapping[str, Any]
 ) -> dict[str, Path]:
     """`preempt figure fig_threshold --input curves=metrics/zoo_curves.json
-    [--input stats=metrics/experiment_stats.json] [--input detect=metrics/detect.json]`."""
-    del params
-    if "curves" not in inputs:
-        raise FigureInputError(f"{name}: needs --input curves=metrics/zoo_curves.json")
-    curves = read_json(inputs["curves"], "the zoo's curves")
-    authors = None
-    if "stats" in inputs:
-        authors = (read_json(inputs["stats"], "experiment statistics").get("preemptive") or {}).get(
-            "makespan_mean_s"
-        )
-    elif curves.get("measured_preemptive_s") is not None:
-        authors = curves["measured_preemptive_s"]
-    detect = read_json(inputs["detect"], "detect metrics") if "detect" in inputs else None
-    return make(curves, authors, _bounds(detect), Path(out), style)
+    --input zoo=metrics/zoo.json --input stats=metrics/experiment_stats.json
+    --input detect=metrics/detect.json`."""
+    require_inputs(name, inputs, "curves", "zoo", "stats", "detect")
+    period = float(config.section(dict(params), "data", "sample_period_s"))
+    return make(
+        read_json(inputs["curves"], "the zoo's curves"),
+        read_json(inputs["zoo"], "the zoo's summary"),
+        _authors(read_json(inputs["stats"], "experiment statistics")),
+        _bounds(read_json(inputs["detect"], "detect metrics")),
+        Path(out),
+        style,
+        period,
+    )
