@@ -230,7 +230,7 @@ stages:
   makespan:
     cmd: preempt makespan stage --stats metrics/experiment_stats.json --params params.yaml
       --operating-point metrics/detect_operating_point.json --metrics metrics/makespan.json
-      --sweep metrics/makespan_sweep.csv
+      --sweep metrics/makespan_sweep.csv --headline metrics/makespan_headline.json
     deps:
       - metrics/experiment_stats.json
       - metrics/detect_operating_point.json
@@ -261,6 +261,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/makespan/rates.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/simulate.py
       - src/preempt/makespan/solver.py
       - src/preempt/makespan/spec.py
@@ -272,6 +273,9 @@ stages:
       - metrics/makespan_sweep.csv:
           cache: false
       - metrics/makespan.json:
+          cache: false
+    metrics:
+      - metrics/makespan_headline.json:
           cache: false
 
   # Early failure detection: the trained detector with the paper's rule (conf/detect) on
@@ -987,6 +991,7 @@ stages:
       - src/preempt/makespan/derive.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/solver.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
@@ -1761,17 +1766,23 @@ stages:
       - metrics/crossfit/transformer.json
       - metrics/crossfit/minirocket.json
       - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/experiment_stats.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/calibration.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/vocabulary.py
     params:
       - figures
     outs:

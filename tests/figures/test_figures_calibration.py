@@ -13,7 +13,14 @@ from preempt.analysis import calibration, oof
 from preempt.analysis.select import Traces
 from preempt.figures import calibration as fig
 from preempt.figures.print_size import measure_pdf, print_problems
-from preempt.figures.style import MIN_FONT_PT, PRINT_WIDTHS, FigureInputError, Style
+from preempt.figures.style import (
+    MAX_HEIGHT_IN,
+    MIN_FONT_PT,
+    PRINT_WIDTHS,
+    FigureInputError,
+    Style,
+)
+from preempt.figures.uncertainty import wilson
 from preempt.stages.crossfit import calibration_report
 
 
@@ -72,4 +79,20 @@ def test_more_models_add_rows_of_scores_and_still_print_at_double_width(tmp_path
     )
     size = measure_pdf(both["pdf"])
     assert not print_problems(size, PRINT_WIDTHS["double"], MIN_FONT_PT)
-    assert size.height_in > measure_pdf(alone["pdf"]).height_in + 3  # the two rows
+    assert size.height_in > measure_pdf(alone["pdf"]).height_in + 1  # the row of scores
+    assert size.height_in <= MAX_HEIGHT_IN
+
+
+def test_each_bin_counts_its_attempts_and_carries_a_wilson_interval() -> None:
+    """A bin's n is its share of the attempt weight times the attempts (the windows of
+    one attempt are not independent), and a smaller n gives a wider interval."""
+    reliability = {
+        "mean_p": [0.05, 0.5, None],
+        "observed": [0.1, 0.5, None],
+        "weight": [0.2, 0.8, 0.0],
+    }
+    rows = fig.bins(reliability, 50)
+    assert rows == [(0.05, 0.1, 10.0), (0.5, 0.5, 40.0)]  # the empty bin left out
+    (lo10, hi10), (lo40, hi40) = (wilson(o * n, n) for _, o, n in [rows[0], (0, 0.1, 40.0)])
+    assert lo10 < 0.1 < hi10 and hi10 - lo10 > hi40 - lo40
+    assert wilson(0, 10)[0] == 0.0 and 0.0 < wilson(0, 10)[1] < 0.35
