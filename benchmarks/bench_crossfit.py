@@ -8,7 +8,8 @@ by side, best of 2 each. Training: the paper FCN, train=ci with 2 epochs of at m
 steps, one thread. Data: 30 synthetic training attempts of 500-580 samples (a failure
 carries a 2 Hz T_z oscillation after contact). The ratio (K singles / cross-fit) is near
 1: cross-fitting costs K trainings plus the traces; with `train.max_attempts` (CI-sized)
-each fold trains on as many attempts as a single training.
+each fold trains on as many attempts as a single training. `--tiny`: one epoch, one
+measurement each.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ import numpy as np
 import pandas as pd
 import torch
 
-from benchmarks.common import best_of, entry
+from benchmarks.common import best_of, entry, sized
 from preempt import config
 from preempt.data.store import Store
 from preempt.training import crossfit
@@ -67,10 +68,9 @@ def _store(seed: int = 0) -> Store:
     )
 
 
-def run() -> list[dict[str, Any]]:
-    params = config.compose(
-        ["train=ci", "train.threads=1", "train.segment=1024", "train.max_attempts=null"]
-    )
+def run(tiny: bool = False) -> list[dict[str, Any]]:
+    overrides = ["train=ci", "train.threads=1", "train.segment=1024", "train.max_attempts=null"]
+    params = config.compose(overrides + sized(tiny, [], ["train.trainer.max_epochs=1"]))
     store = _store()
     fold_plan = crossfit.plan(params, store, K, seed=0, limit=None)
     threads = torch.get_num_threads()
@@ -86,8 +86,8 @@ def run() -> list[dict[str, Any]]:
                 for _ in range(K):
                     fit(params, store, work / f"s{next(counter)}", progress=False)
 
-            cross_s = best_of(cross, repeat=2)
-            singles_s = best_of(singles, repeat=2)
+            cross_s = best_of(cross, repeat=sized(tiny, 2, 1))
+            singles_s = best_of(singles, repeat=sized(tiny, 2, 1))
     finally:
         torch.set_num_threads(threads)
     log.info("cross-fit K=%d %.2f s, %d single trainings %.2f s", K, cross_s, K, singles_s)

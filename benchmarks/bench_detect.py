@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.common import best_of, entry
+from benchmarks.common import best_of, entry, sized
 from preempt import config
 from preempt.paths import PROJECT_ROOT
 
@@ -38,13 +38,15 @@ N_REACTIVE = 241
 NAIVE_SAMPLE = 400
 
 
-def _reactive_store(params: dict[str, Any]) -> tuple[Any, str]:
-    """(store, where from) holding the reactive attempts."""
+def _reactive_store(params: dict[str, Any], tiny: bool) -> tuple[Any, str]:
+    """(store, where from) holding the reactive attempts (a few synthetic ones if `tiny`)."""
     from preempt.data.contact import ContactRule
     from preempt.data.fetch import Source, fetch, mirror_from_env
     from preempt.data.preprocess import Settings, build_store
     from preempt.data.store import Store
 
+    if tiny:
+        return _synthetic_store(3), "synthetic, tiny"
     store_dir = PROJECT_ROOT / "data" / "store"
     if (store_dir / "store.json").is_file():
         return Store.load(store_dir), "data/store"
@@ -61,24 +63,24 @@ def _reactive_store(params: dict[str, Any]) -> tuple[Any, str]:
     return _synthetic_store(), "synthetic"
 
 
-def _synthetic_store() -> Any:
-    """241 random-walk attempts of the real lengths' range, contact at sample 380."""
+def _synthetic_store(count: int = N_REACTIVE) -> Any:
+    """`count` random-walk attempts of the real lengths' range, contact at sample 380."""
     import pandas as pd
 
     from preempt.data.store import Store
 
     rng = np.random.default_rng(0)
-    n = rng.integers(818, 3574, size=N_REACTIVE)
+    n = rng.integers(818, 3574, size=count)
     offsets = np.concatenate([[0], np.cumsum(n)])
     ft = np.cumsum(rng.normal(0, 0.3, size=(int(offsets[-1]), 6)), axis=0).astype(np.float32)
     attempts = pd.DataFrame(
         {
             "experiment": "reactive",
-            "file": [f"synthetic/{k}.csv" for k in range(N_REACTIVE)],
+            "file": [f"synthetic/{k}.csv" for k in range(count)],
             "start_time": pd.Timestamp("2022-09-12", tz="UTC"),
             "n_samples": n,
             "duration_s": (n - 1) * 0.02,
-            "success": np.arange(N_REACTIVE) % 2 == 0,
+            "success": np.arange(count) % 2 == 0,
             "contact_index": 380,
             "contact_time_s": 380 * 0.02,
         }
@@ -87,7 +89,7 @@ def _synthetic_store() -> Any:
     return Store(attempts, ft, t, np.full((ft.shape[0], 2), np.nan, np.float32), offsets)
 
 
-def _online(params: dict[str, Any], scorer: Any, ft: np.ndarray) -> list[dict[str, Any]]:
+def _online(scorer: Any, ft: np.ndarray, full_steps: int, repeat: int) -> list[dict[str, Any]]:
     from preempt.detect.incremental import make_stepper
     from preempt.detect.online import OnlineDetector
     from preempt.detect.rule import DecisionRule
@@ -104,8 +106,8 @@ def _online(params: dict[str, Any], scorer: Any, ft: np.ndarray) -> list[dict[st
             det.push(x)
         return (time.perf_counter() - t0) / steady.shape[0]
 
-    inc = min(per_push(True, ft) for _ in range(3))
-    full = min(per_push(False, ft[: scorer.window + 600]) for _ in range(3))
+    inc = min(per_push(True, ft) for _ in range(repeat))
+    full = min(per_push(False, ft[: scorer.window + full_steps]) for _ in range(repeat))
     return [
         entry("detect_online_latency_ms", inc * 1e3, "ms", baseline=20.0, ratio=0.02 / inc),
         entry(
@@ -114,20 +116,21 @@ def _online(params: dict[str, Any], scorer: Any, ft: np.ndarray) -> list[dict[st
     ]
 
 
-def _offline(params: dict[str, Any], scorer: Any) -> list[dict[str, Any]]:
+def _offline(params: dict[str, Any], scorer: Any, tiny: bool) -> list[dict[str, Any]]:
     import torch
 
     from preempt.data.windows import WindowIndex
     from preempt.detect.offline import decide
     from preempt.detect.rule import DecisionRule
 
-    store, where = _reactive_store(params)
+    store, where = _reactive_store(params, tiny)
     ids = store.ids("reactive")
     rule = DecisionRule(window=scorer.window)
-    offline = best_of(lambda: decide(store, ids, scorer, rule), repeat=2)
+    offline = best_of(lambda: decide(store, ids, scorer, rule), repeat=sized(tiny, 2, 1))
     index = WindowIndex.build(store, ids, length=scorer.window)
     rng = np.random.default_rng(0)
-    pick = rng.choice(len(index), size=min(NAIVE_SAMPLE, len(index)), replace=False)
+    sample = sized(tiny, NAIVE_SAMPLE, 20)
+    pick = rng.choice(len(index), size=min(sample, len(index)), replace=False)
     windows = index.gather(pick).transpose(0, 2, 1)  # (k, 6, window)
 
     def naive() -> None:
@@ -135,7 +138,7 @@ def _offline(params: dict[str, Any], scorer: Any) -> list[dict[str, Any]]:
             for w in windows:  # one window at a time: the naive evaluation
                 scorer.window_probs(w[None])
 
-    per_window = best_of(naive, repeat=2) / len(pick)
+    per_window = best_of(naive, repeat=sized(tiny, 2, 1)) / len(pick)
     naive_total = per_window * len(index)
     log.info(
         "offline detector on %d reactive attempts (%s): %d windows in %.2f s; naive %.3f ms "
@@ -158,7 +161,7 @@ def _offline(params: dict[str, Any], scorer: Any) -> list[dict[str, Any]]:
     ]
 
 
-def run() -> list[dict[str, Any]]:
+def run(tiny: bool = False) -> list[dict[str, Any]]:
     import torch
 
     from preempt.detect.scorer import untrained_scorer
@@ -169,7 +172,9 @@ def run() -> list[dict[str, Any]]:
     try:
         scorer = untrained_scorer(params["model"]["net"], seed=0)
         rng = np.random.default_rng(0)
-        ft = rng.normal(0.0, 1.0, size=(scorer.window + 3000, 6)).astype(np.float32)
-        return _online(params, scorer, ft) + _offline(params, scorer)
+        steps = sized(tiny, 3000, 100)
+        ft = rng.normal(0.0, 1.0, size=(scorer.window + steps, 6)).astype(np.float32)
+        online = _online(scorer, ft, sized(tiny, 600, 50), sized(tiny, 3, 1))
+        return online + _offline(params, scorer, tiny)
     finally:
         torch.set_num_threads(threads)

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from benchmarks.common import best_of, entry
+from benchmarks.common import best_of, entry, sized
 from preempt.makespan.params import PreemptiveParams
 from preempt.makespan.simulate import preemptive_types, simulate_preemptive
 
@@ -44,11 +44,12 @@ def _round_by_round(p: PreemptiveParams, episodes: int, seed: int = 0) -> float:
     return float(total.mean())
 
 
-def run() -> list[dict]:
-    fast = best_of(lambda: simulate_preemptive(POINT, EPISODES, seed=0), repeat=3)
-    slow = best_of(lambda: _round_by_round(POINT, EPISODES, seed=0), repeat=1)
-    hard_fast = best_of(lambda: simulate_preemptive(HARD, EPISODES, seed=0), repeat=3)
-    hard_slow = best_of(lambda: _round_by_round(HARD, EPISODES, seed=0), repeat=1)
+def run(tiny: bool = False) -> list[dict]:
+    n, repeat = sized(tiny, EPISODES, 1_000), sized(tiny, 3, 1)
+    fast = best_of(lambda: simulate_preemptive(POINT, n, seed=0), repeat=repeat)
+    slow = best_of(lambda: _round_by_round(POINT, n, seed=0), repeat=1)
+    hard_fast = best_of(lambda: simulate_preemptive(HARD, n, seed=0), repeat=repeat)
+    hard_slow = best_of(lambda: _round_by_round(HARD, n, seed=0), repeat=1)
     return [
         entry("montecarlo_1e6_s", fast, "s", baseline=slow, ratio=slow / fast),
         entry(

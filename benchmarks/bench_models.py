@@ -15,6 +15,7 @@ configuration, i.e. the estimated wall time of the full paper training on this m
 
 Data: the real Store (`data/store`) when it exists, otherwise attempts of the real
 training experiment's size (250 attempts, 572,074 samples, as in the dataset), random.
+`--tiny`: 20 random attempts of 1,200 samples, one short burst each.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ import pandas as pd
 import torch
 import torch.nn.functional as nnf
 
-from benchmarks.common import entry
+from benchmarks.common import entry, sized
 from preempt import config
 from preempt.models.fcn import DilatedFCN
 from preempt.paths import PROJECT_ROOT
@@ -43,29 +44,31 @@ SEGMENT = 8192  # conf/train/paper.yaml: train.segment
 BURST_S = 1.0
 
 
-def _store() -> tuple[Any, str]:
+def training_store(tiny: bool) -> tuple[Any, str]:
+    """The training experiment's store (real when present), and where it came from."""
     path = PROJECT_ROOT / "data" / "store"
-    if (path / "store.json").exists():
+    if (path / "store.json").exists() and not tiny:
         from preempt.data.store import Store
 
         return Store.load(path), "real store"
+    n, samples = sized(tiny, 250, 20), sized(tiny, 572_074, 20 * 1200)
     rng = np.random.default_rng(0)
-    lengths = rng.multinomial(572_074 - 250 * 1200, np.full(250, 1 / 250)) + 1200
+    lengths = rng.multinomial(samples - n * 1200, np.full(n, 1 / n)) + 1200
     offsets = np.concatenate([[0], np.cumsum(lengths)])
     attempts = pd.DataFrame(
         {
             "experiment": "training",
-            "success": np.arange(250) % 9 >= 4,  # 139 / 250 successes, near the real 141
-            "contact_index": rng.integers(100, 400, 250),
+            "success": np.arange(n) % 9 >= 4,  # 139 / 250 successes, near the real 141
+            "contact_index": rng.integers(100, 400, n),
             "n_samples": lengths,
         }
     )
     ft = rng.normal(size=(int(offsets[-1]), 6)).astype(np.float32)
-    return SimpleNamespace(attempts=attempts, ft=ft, offsets=offsets), "synthetic, real size"
+    return SimpleNamespace(attempts=attempts, ft=ft, offsets=offsets), f"synthetic, {n} attempts"
 
 
-def _interleaved(steps: dict[str, Any], bursts: int = BURSTS) -> dict[str, float]:
-    """Windows/s of each step function: the best of `bursts` ~1 s bursts, the methods
+def _interleaved(steps: dict[str, Any], bursts: int, burst_s: float) -> dict[str, float]:
+    """Windows/s of each step function: the best of `bursts` `burst_s` bursts, the methods
     taking turns, so that load from other processes disturbs all of them alike (and the
     best burst is the least disturbed, as in `benchmarks.common.best_of`)."""
     best = dict.fromkeys(steps, 0.0)
@@ -74,15 +77,15 @@ def _interleaved(steps: dict[str, Any], bursts: int = BURSTS) -> dict[str, float
     for _ in range(bursts):
         for name, step in steps.items():
             n, t0 = 0, time.perf_counter()
-            while time.perf_counter() - t0 < BURST_S:
+            while time.perf_counter() - t0 < burst_s:
                 n += step()
             best[name] = max(best[name], n / (time.perf_counter() - t0))
     return best
 
 
-def run() -> list[dict[str, Any]]:
+def run(tiny: bool = False) -> list[dict[str, Any]]:
     torch.manual_seed(0)
-    store, source = _store()
+    store, source = training_store(tiny)
     att = attempt_set(store, "training", 350)
     train_idx, _ = split(att, 0.2, seed=0)
     train = att.subset(train_idx)
@@ -130,7 +133,9 @@ def run() -> list[dict[str, Any]]:
             "groups": make_steps("stream"),
             "windows": make_steps("windows"),
             "plain": per_window,
-        }
+        },
+        bursts=sized(tiny, BURSTS, 1),
+        burst_s=sized(tiny, BURST_S, 0.05),
     )
     stream, exact, windowed = rates["stream"], rates["windows"], rates["plain"]
     groups = rates["groups"]

@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from benchmarks.common import best_of, entry
+from benchmarks.common import best_of, entry, sized
 from preempt import config
 from preempt.analysis import stopping
 from preempt.detect.rule import step_code
@@ -60,9 +60,9 @@ def _steady_push_us(det: Any, ft: np.ndarray, window: int) -> float:
     return elapsed
 
 
-def _online(policy: stopping.StoppingPolicy) -> list[dict[str, Any]]:
+def _online(policy: stopping.StoppingPolicy, pushes: int, rounds: int) -> list[dict[str, Any]]:
     """The paper's rule and the policy in the same network's detector, timed in turn
-    (best of 7 rounds each, so a busy machine disturbs both alike), one torch thread."""
+    (best of `rounds` each, so a busy machine disturbs both alike), one torch thread."""
     import torch
 
     from preempt.detect.incremental import make_stepper
@@ -78,12 +78,12 @@ def _online(policy: stopping.StoppingPolicy) -> list[dict[str, Any]]:
     with_policy = OnlineDetector(
         make_stepper(scorer), rule, policy=asking, sample_period_s=policy.dt_s
     )
-    ft = np.random.default_rng(0).normal(0.0, 1.0, size=(scorer.window + PUSHES, 6))
+    ft = np.random.default_rng(0).normal(0.0, 1.0, size=(scorer.window + pushes, 6))
     threads = torch.get_num_threads()
     torch.set_num_threads(1)
     try:
         paper_us = policy_us = float("inf")
-        for _ in range(7):
+        for _ in range(rounds):
             paper_us = min(paper_us, _steady_push_us(paper, ft, scorer.window))
             policy_us = min(policy_us, _steady_push_us(with_policy, ft, scorer.window))
     finally:
@@ -94,10 +94,11 @@ def _online(policy: stopping.StoppingPolicy) -> list[dict[str, Any]]:
     ]
 
 
-def run() -> list[dict[str, Any]]:
+def run(tiny: bool = False) -> list[dict[str, Any]]:
+    steps, repeat = sized(tiny, STEPS, 1_000), sized(tiny, 5, 1)
     rng = np.random.default_rng(1)
-    t = (rng.uniform(7.0, 72.0, STEPS)).tolist()
-    pf = rng.uniform(0.0, 1.0, STEPS)
+    t = (rng.uniform(7.0, 72.0, steps)).tolist()
+    pf = rng.uniform(0.0, 1.0, steps)
     ps = (1.0 - pf).tolist()
     pf = pf.tolist()
     t0 = time.perf_counter()
@@ -113,13 +114,13 @@ def run() -> list[dict[str, Any]]:
         for b, c in zip(ps, pf, strict=True):
             step_code(b, c, 0.9)
 
-    policy_us = best_of(with_policy, 5) / STEPS * 1e6
-    fixed_us = best_of(with_fixed, 5) / STEPS * 1e6
+    policy_us = best_of(with_policy, repeat) / steps * 1e6
+    fixed_us = best_of(with_fixed, repeat) / steps * 1e6
     return [
         entry("policy_decide_us", policy_us, "us"),
         entry("fixed_rule_step_us", fixed_us, "us"),
         entry("policy_vs_fixed_rule", policy_us, "us", fixed_us, fixed_us / policy_us),
         entry("policy_added_us", policy_us - fixed_us, "us"),
         entry("policy_band_build_ms", build_ms, "ms"),
-        *_online(policy),
+        *_online(policy, sized(tiny, PUSHES, 50), sized(tiny, 7, 1)),
     ]
