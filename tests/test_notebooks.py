@@ -2,21 +2,27 @@
 
 They execute against the small synthetic store (`PREEMPT_NOTEBOOK_SYNTHETIC=1`, see
 `preempt.figures.sources`) so the test does not depend on which pipeline outputs exist;
-each takes a few seconds (kernel start included).
+each takes a few seconds (kernel start included). A notebook that reads the store says
+so first (`preempt.figures.banner`); notebook 02 passes the committed operating point to
+the calculator at full precision.
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import nbformat
 import pytest
 from nbclient import NotebookClient
 
+from preempt.figures.banner import HEADLINE, synthetic_banner
 from preempt.paths import PROJECT_ROOT
 
 NOTEBOOKS = sorted((PROJECT_ROOT / "notebooks").glob("*.ipynb"))
 REQUIRED = ("01_dataset_exploration", "02_makespan_model", "03_detector_on_attempts")
+#: the notebooks that draw the store (the others read committed metrics only)
+READ_THE_STORE = {"01_dataset_exploration", "03_detector_on_attempts"}
 
 
 def test_required_notebooks_exist() -> None:
@@ -41,9 +47,26 @@ def test_runs_on_synthetic_data(path: Path, monkeypatch: pytest.MonkeyPatch) -> 
         nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
     )
     client.execute()  # raises CellExecutionError naming the failing cell
-    assert any(
-        "image/png" in out.get("data", {})
-        for cell in nb.cells
-        if cell.cell_type == "code"
-        for out in cell.outputs
-    ), f"{path.name}: drew no figure"
+    outputs = [out for cell in nb.cells if cell.cell_type == "code" for out in cell.outputs]
+    assert any("image/png" in out.get("data", {}) for out in outputs), f"{path.name}: no figure"
+    shown = [out.get("data", {}) for out in outputs]
+    banners = [i for i, data in enumerate(shown) if HEADLINE in data.get("text/html", "")]
+    if path.stem in READ_THE_STORE:
+        assert banners == [0], f"{path.name}: the synthetic banner is not the first output"
+        assert "dvc repro preprocess" in shown[0]["text/html"]
+        assert "29-attempt synthetic store" in shown[0]["text/plain"]
+    else:
+        assert banners == [], f"{path.name}: reads no store, yet shows the synthetic banner"
+    if path.stem == "02_makespan_model":
+        point = json.loads((PROJECT_ROOT / "metrics/detect_operating_point.json").read_text())
+        markdown = "".join(data.get("text/markdown", "") for data in shown)
+        assert f"--catch-rate {point['neg_given_failure']!r}" in markdown  # full precision
+
+
+def test_banner_only_for_a_synthetic_store(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    monkeypatch.delenv("PREEMPT_NOTEBOOK_SYNTHETIC", raising=False)
+    monkeypatch.setattr("preempt.figures.banner.project_file", lambda relative: tmp_path)
+    assert synthetic_banner() is None
+    monkeypatch.setattr("preempt.figures.banner.project_file", lambda relative: None)
+    banner = synthetic_banner()
+    assert banner is not None and "this clone has no data/store" in banner["text/plain"]
