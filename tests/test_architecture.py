@@ -2,7 +2,8 @@
 
 1. Libraries (every package of `preempt` but `stages`, `report` and `cli`) never import
    `preempt.stages`, `preempt.report` or `preempt.cli`.
-2. Imports sit at module top (`cli.py` alone imports lazily, so `preempt --help` is fast).
+2. Imports sit at module top (`cli.py` and the makespan calculator import lazily, so
+   `preempt --help` and `preempt makespan preemptive ...` are fast).
 3. A DVC stage's code dependencies cover the import closure of its stage module: editing
    any module a stage runs re-runs the stage.
 
@@ -29,9 +30,15 @@ from preempt.paths import PROJECT_ROOT
 TOP_LAYERS = ("preempt.stages", "preempt.report", "preempt.cli")
 #: the dispatcher every stage passes through; it holds no stage logic (see cli.py)
 DISPATCH = "preempt.cli"
-# Modules allowed one deferred import, each for start-up time: the command dispatcher, and
-# the Ray launcher, which Hydra's plugin scan imports on every start (Ray takes seconds).
-LAZY_IMPORTERS = {DISPATCH, "hydra_plugins.preempt_ray_launcher.ray_launcher"}
+# Modules allowed deferred imports, each for start-up time: the command dispatcher; the Ray
+# launcher, which Hydra's plugin scan imports on every start (Ray takes seconds); and the
+# makespan calculator, which answers at once (SymPy, SciPy, pandas, Hydra where used).
+LAZY_IMPORTERS = {
+    DISPATCH,
+    "hydra_plugins.preempt_ray_launcher.ray_launcher",
+    "preempt.stages.makespan",
+    "preempt.stages._makespan_calc",
+}
 
 
 def preempt_imports(src: Path) -> dict[str, set[str]]:

@@ -11,13 +11,15 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 from collections.abc import Sequence
+from types import FrameType
 
 from preempt import __version__
 from preempt import log as plog
 from preempt.errors import UserError
-from preempt.stages._help import HelpFormatter
+from preempt.stages._help import CommandParser, HelpFormatter
 
 #: command (= its module in `preempt.stages` = its DVC stage) -> one-line help, in --help order
 COMMANDS: dict[str, str] = {
@@ -54,8 +56,12 @@ def _chosen(argv: Sequence[str]) -> str | None:
 
 
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
-    """The argument parser; only `command`'s module is imported and given its arguments."""
-    parser = argparse.ArgumentParser(
+    """The argument parser; only `command`'s module is imported and given its arguments.
+
+    Every parser below it is a `CommandParser` too (argparse builds subparsers of their
+    parent's class): no abbreviations, and typos refused with their fix.
+    """
+    parser = CommandParser(
         prog="preempt",
         description="Decide when a robot should give up on a failing attempt "
         "(Watson & Correll's preemptive makespan model, reproduced).",
@@ -82,9 +88,23 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (`kill`, a batch scheduler, `timeout`), raised where the program is, as Ctrl-C
+    is: the atomic writers of `preempt.io` remove their temporaries on the way out."""
+
+
+def _terminate(signum: int, frame: FrameType | None) -> None:
+    raise Terminated
+
+
+#: exit status after Ctrl-C (SIGINT) and after SIGTERM: 128 + the signal, as a shell reports
+EXIT_INTERRUPTED, EXIT_TERMINATED = 128 + signal.SIGINT, 128 + signal.SIGTERM
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit status."""
     argv = sys.argv[1:] if argv is None else list(argv)
+    previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         args = build_parser(_chosen(argv)).parse_args(argv)
         plog.setup(args.verbose)
@@ -92,9 +112,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     except UserError as err:  # a bad file, flag, key or output: one line, no traceback
         log.error("%s", err)
         return 2
-    except KeyboardInterrupt:  # also while a command's module is still being imported
-        log.error("interrupted; outputs are written atomically, so nothing half-written is left")
-        return 130
+    except KeyboardInterrupt as err:  # also while a command's module is still being imported
+        what = "terminated (SIGTERM)" if isinstance(err, Terminated) else "interrupted"
+        log.error("%s; outputs are written atomically, so nothing half-written is left", what)
+        return EXIT_TERMINATED if isinstance(err, Terminated) else EXIT_INTERRUPTED
+    finally:  # a caller's own handler back (None: one not installed from Python)
+        signal.signal(signal.SIGTERM, signal.SIG_DFL if previous is None else previous)
 
 
 if __name__ == "__main__":

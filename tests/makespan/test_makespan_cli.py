@@ -99,19 +99,25 @@ def test_stage_via_cli(tmp_path: Path, stats_file: Path) -> None:
         "makespan", "stage", "--stats", str(stats_file),
         "--params", str(PROJECT_ROOT / "params.yaml"),
         "--metrics", str(tmp_path / "m.json"), "--sweep", str(tmp_path / "s.csv"),
+        "--headline", str(tmp_path / "h.json"),
     ]  # fmt: skip
     assert main([*argv, "--placeholder-predictor"]) == 0
     assert (tmp_path / "s.csv").stat().st_size > 0
-    assert json.loads((tmp_path / "m.json").read_text())["operating_point"][
-        "predictor_is_placeholder"
-    ]
+    numbers = json.loads((tmp_path / "m.json").read_text())
+    assert numbers["operating_point"]["predictor_is_placeholder"]
+    assert json.loads((tmp_path / "h.json").read_text()) == {
+        "model_eq9_s": numbers["reactive"]["derived_s"],
+        "model_eq1_s": numbers["preemptive"]["derived_s"],
+        "model_saved_s": numbers["saved_s"],
+    }
 
 
-@pytest.mark.parametrize("drop", ["--stats", "--params", "--metrics", "--sweep"])
+@pytest.mark.parametrize("drop", ["--stats", "--params", "--metrics", "--sweep", "--headline"])
 def test_stage_paths_are_required(drop: str, tmp_path: Path, capsys) -> None:
     argv = [
         "makespan", "stage", "--stats", "s.json", "--params", "p.yaml",
-        "--metrics", "m.json", "--sweep", "s.csv", "--placeholder-predictor",
+        "--metrics", "m.json", "--sweep", "s.csv", "--headline", "h.json",
+        "--placeholder-predictor",
     ]  # fmt: skip
     i = argv.index(drop)
     with pytest.raises(SystemExit) as exc:
@@ -125,6 +131,7 @@ def test_stage_needs_a_predictor_named(tmp_path: Path, stats_file: Path, capsys)
         "makespan", "stage", "--stats", str(stats_file),
         "--params", str(PROJECT_ROOT / "params.yaml"),
         "--metrics", str(tmp_path / "m.json"), "--sweep", str(tmp_path / "s.csv"),
+        "--headline", str(tmp_path / "h.json"),
     ]  # fmt: skip
     for extra in ([], ["--placeholder-predictor", "--operating-point", "op.json"]):
         with pytest.raises(SystemExit) as exc:

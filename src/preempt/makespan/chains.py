@@ -17,11 +17,11 @@ The validity conditions of Eq. 1 (MTN < MTF, MTN < MTS) select a variant:
 
 from __future__ import annotations
 
-import enum
-
 import sympy as sp
 
 from preempt.makespan.params import PreemptiveParams, ReactiveParams
+from preempt.makespan.regime import Regime
+from preempt.makespan.regime import regime_of as regime_of  # re-exported
 from preempt.makespan.spec import ChainSpec, Edge, EdgeKind, State
 
 # The paper's symbols.
@@ -35,27 +35,6 @@ p_C = sp.Symbol("p_C", nonnegative=True)  # noqa: N816 (paper notation)
 MTC = sp.Symbol("MTC", positive=True)
 #: The discrete-time step (the paper's "1": one second per visit of Run).
 STEP = sp.Symbol("h", positive=True)
-
-
-class Regime(enum.StrEnum):
-    """Which chain the validity conditions of Eq. 1 select."""
-
-    VALID = "valid"  # MTN < MTF and MTN < MTS: Eq. 1's chain
-    MTN_GE_MTF = "mtn_ge_mtf"  # TN costs MTF
-    MTN_GE_MTS = "mtn_ge_mts"  # FN restarts averted
-    BOTH = "both"  # the predictor has no effect
-
-
-def regime_of(mts_s: float, mtf_s: float, mtn_s: float) -> Regime:
-    """The paper's conditions (strict: Eq. 1 holds for MTN < MTF and MTN < MTS)."""
-    ge_mtf, ge_mts = mtn_s >= mtf_s, mtn_s >= mts_s
-    if ge_mtf and ge_mts:
-        return Regime.BOTH
-    if ge_mtf:
-        return Regime.MTN_GE_MTF
-    if ge_mts:
-        return Regime.MTN_GE_MTS
-    return Regime.VALID
 
 
 def reactive_chain() -> ChainSpec:

@@ -14,9 +14,9 @@ from typing import Any
 
 from preempt.columns import OUTCOMES
 from preempt.makespan import formulas, simulate
-from preempt.makespan.chains import regime_of
 from preempt.makespan.decision import Observations
 from preempt.makespan.params import PreemptiveParams, ReactiveParams
+from preempt.makespan.regime import regime_of
 
 
 def reactive_summary(

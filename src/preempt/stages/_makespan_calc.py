@@ -3,7 +3,9 @@
 The numbers come from `preempt.makespan` (`summary`, `decision`, `solver`, `derive`);
 this module reads the YAML/JSON files (through `preempt.yamlio`: YAML 1.2 numbers) and
 prints words or strict JSON, refusing (exit 2) a result with a number that is not finite.
-The arguments are `preempt.stages.makespan`'s.
+The arguments are `preempt.stages.makespan`'s. Only NumPy is imported up front: SymPy
+(derive, graph), SciPy and matplotlib (breakeven) and the YAML reader are imported by the
+subcommand that uses them, so `reactive` and `preemptive` answer at once.
 """
 
 from __future__ import annotations
@@ -18,16 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from preempt.columns import OUTCOMES
-from preempt.figures import breakeven as breakeven_figure
-from preempt.makespan import derive
-from preempt.makespan.breakeven import TaskPoint, break_even_all
 from preempt.makespan.decision import Observations, decide
 from preempt.makespan.params import MakespanInputError, PreemptiveParams, ReactiveParams
 from preempt.makespan.rates import UserRates
-from preempt.makespan.solver import conditional_solution, solve
-from preempt.makespan.spec import spec_from_mapping
 from preempt.makespan.summary import observed_summary, preemptive_summary, reactive_summary
-from preempt.yamlio import DocumentError, load_file
 
 
 def emit(result: dict[str, Any], as_json: bool, words: str) -> None:
@@ -56,6 +52,8 @@ def _numbers(value: Any, key: str = "") -> Iterator[tuple[str, float]]:
 
 def load_mapping(path: Path) -> Any:
     """Parse a YAML or JSON file (numbers as YAML 1.2 reads them), naming the file on errors."""
+    from preempt.yamlio import DocumentError, load_file  # PyYAML: for the files only
+
     try:
         return load_file(path)
     except DocumentError as err:
@@ -137,6 +135,8 @@ def _with_use(out: dict[str, Any]) -> dict[str, Any]:
 
 
 def _derive(args: argparse.Namespace) -> None:
+    from preempt.makespan import derive  # SymPy
+
     forms = derive.forms()
     emit(forms, args.json, "\n\n".join(derive.as_text(name, f) for name, f in forms.items()))
 
@@ -203,6 +203,8 @@ def _preemptive(args: argparse.Namespace) -> None:
 
 
 def _breakeven(args: argparse.Namespace) -> None:
+    from preempt.makespan.breakeven import TaskPoint, break_even_all  # SciPy
+
     point = TaskPoint(user_rates(args), args.mts, args.mtf, args.mtn)
     results = break_even_all(point, args.step_s)
     out: dict[str, Any] = {
@@ -221,6 +223,8 @@ def _breakeven(args: argparse.Namespace) -> None:
         lines.append(f"  {r.axis} (now {r.value:.4g}): break-even {roots}; {r.verdict()}")
         lines.append(f"    (the axis: {r.meaning})")
     if args.plot is not None:
+        from preempt.figures import breakeven as breakeven_figure  # matplotlib
+
         out["plot"] = str(breakeven_figure.draw(point, args.plot, args.step_s))
         lines.append(f"region plotted: {out['plot']}")
     emit(out, args.json, "\n".join(lines))
@@ -254,6 +258,9 @@ def _decide(args: argparse.Namespace) -> None:
 
 
 def _graph(args: argparse.Namespace) -> None:
+    from preempt.makespan.solver import conditional_solution, solve  # SymPy, SciPy
+    from preempt.makespan.spec import spec_from_mapping
+
     spec = spec_from_mapping(load_mapping(args.file), str(args.file))
     sol = solve(spec, args.step_s)
     out: dict[str, Any] = {

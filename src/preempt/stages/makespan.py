@@ -16,6 +16,10 @@ paper's joint per-attempt probabilities (count of X over all attempts).
 Every value is checked: a number out of its range is refused with the range (exit 2), and
 no result is printed that is not a finite number.
 
+Only the calculators' own modules are imported (the stage's pandas and Hydra, SymPy for
+derive and graph, matplotlib for a plot: where they are used), so a calculator answers
+at once.
+
 Example:
   preempt makespan reactive --p-success 0.5 --mts 32 --mtf 69
 """
@@ -31,9 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from preempt import config, io
-from preempt.analysis.makespan_model import evaluate, model_inputs
-from preempt.config import ConfigError
+from preempt import io
 from preempt.makespan.decision import (
     DEFAULT_CREDIBLE_MASS,
     DEFAULT_DRAWS,
@@ -326,11 +328,13 @@ def _add_stage(sub: Any) -> None:
         "DVC stage: the model at the experiment, sweep table",
         "Reads the experiment statistics, the predictor's operating point (stage detect) "
         "and params `makespan`; writes every number (metrics JSON: Eq. 9 and Eq. 1 "
-        "printed, derived, continuous, Monte Carlo, measured; the derived forms) and the "
-        "Fig. 6 sweep table. The report stage writes the results rows from the metrics.",
+        "printed, derived, continuous, Monte Carlo, measured; the derived forms), the "
+        "Fig. 6 sweep table and the headline (DVC metrics: the derived Eq. 9, Eq. 1 and "
+        "saving). The report stage writes the results rows from the metrics.",
         "--stats metrics/experiment_stats.json --params params.yaml "
         "--operating-point metrics/detect_operating_point.json "
-        "--metrics metrics/makespan.json --sweep metrics/makespan_sweep.csv",
+        "--metrics metrics/makespan.json --sweep metrics/makespan_sweep.csv "
+        "--headline metrics/makespan_headline.json",
     )
     s.add_argument("--stats", type=Path, required=True, help="experiment statistics JSON")
     s.add_argument("--params", type=Path, required=True, help="params.yaml")
@@ -345,6 +349,12 @@ def _add_stage(sub: Any) -> None:
     )
     s.add_argument("--metrics", type=Path, required=True, help="metrics JSON to write")
     s.add_argument("--sweep", type=Path, required=True, help="sweep table CSV to write")
+    s.add_argument(
+        "--headline",
+        type=Path,
+        required=True,
+        help="DVC metrics JSON to write: Eq. 9, Eq. 1 and the saving (derived forms)",
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -370,7 +380,7 @@ def run(args: argparse.Namespace) -> int:
         with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
             CALCULATORS[args.makespan_command](args)
         return 0
-    except (MakespanInputError, ConfigError) as err:
+    except MakespanInputError as err:  # a bad parameter file is a UserError: `cli` says it
         log.error("%s", err)
         return 2
 
@@ -401,6 +411,8 @@ def run_stage(
 
     `cfg` is params `makespan`; `operating_point` None: the placeholder predictor.
     """
+    from preempt.analysis.makespan_model import evaluate, model_inputs  # pandas: stage only
+
     stats = read_json(stats_path, "experiment statistics (stage experiment_stats)")
     point = None
     if operating_point is not None:
@@ -413,13 +425,27 @@ def run_stage(
     return numbers
 
 
+def headline(numbers: dict[str, Any]) -> dict[str, float]:
+    """The stage's DVC metrics: Eq. 9 and Eq. 1 (derived, the results' convention) and the
+    time preemption saves; keys that no other metrics file has, so `dvc exp show` names
+    them without their file's path."""
+    return {
+        "model_eq9_s": numbers["reactive"]["derived_s"],
+        "model_eq1_s": numbers["preemptive"]["derived_s"],
+        "model_saved_s": numbers["saved_s"],
+    }
+
+
 def _stage(args: argparse.Namespace) -> int:
+    from preempt import config  # Hydra: for the stage only
+
     cfg = config.load_params(args.params)["makespan"]
     numbers = run_stage(args.stats, cfg, args.metrics, args.sweep, args.operating_point)
+    io.write_json(args.headline, headline(numbers))
     r, p = numbers["reactive"], numbers["preemptive"]
     log.info(
         "reactive: derived %.2f s (printed %.2f, continuous %.2f, measured %.2f); "
-        "preemptive: derived %.2f s (printed %.2f); wrote %s, %s",
+        "preemptive: derived %.2f s (printed %.2f); wrote %s, %s, %s",
         r["derived_s"],
         r["printed_s"],
         r["continuous_s"],
@@ -428,5 +454,6 @@ def _stage(args: argparse.Namespace) -> int:
         p["printed_s"],
         args.metrics,
         args.sweep,
+        args.headline,
     )
     return 0

@@ -1,0 +1,194 @@
+"""The command line as a new user meets it: fast answers, typos named with their fix, no
+abbreviations, SIGTERM handled as Ctrl-C (issue 26)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+from types import SimpleNamespace
+
+import pytest
+
+from preempt import cli
+from preempt.stages._help import CommandParser, nearest
+
+PREEMPT = str(Path(sys.executable).with_name("preempt"))
+CALCULATOR = [
+    "makespan",
+    "preemptive",
+    "--p-success",
+    "0.6",
+    "--catch-rate",
+    "0.85",
+    "--false-abort-rate",
+    "0.10",
+    "--undecided-rate",
+    "0.05",
+    "--mts",
+    "20",
+    "--mtf",
+    "45",
+    "--mtn",
+    "8",
+]
+#: what a calculator must not import: each costs from a quarter of a second to seconds
+HEAVY = ("pandas", "torch", "scipy", "sympy", "matplotlib", "hydra", "omegaconf", "lightning")
+
+
+def _best_of_three(argv: list[str]) -> float:
+    """The fastest of three runs of `preempt argv` (a loaded machine slows some runs)."""
+    times = []
+    for _ in range(3):
+        start = time.perf_counter()
+        subprocess.run([PREEMPT, *argv], capture_output=True, check=True, timeout=60)
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+@pytest.mark.parametrize("argv", [CALCULATOR, [*CALCULATOR[:2], "--help"]], ids=["run", "help"])
+def test_the_calculator_answers_within_a_second(argv: list[str]) -> None:
+    assert _best_of_three(argv) < 1.0
+
+
+@pytest.mark.parametrize("sub", ["reactive", "preemptive", "observed", "decide", "stage"])
+def test_parsing_and_answering_import_nothing_heavy(sub: str, tmp_path: Path) -> None:
+    """The robust form of the timing test: after parsing (and, for the calculators, after
+    answering) none of the heavy packages is loaded."""
+    counts = tmp_path / "counts.yaml"
+    counts.write_text(
+        "counts: {tp: 5, fn: 1, tn: 9, fp: 1, ncs: 3, ncf: 1}\n"
+        "times: {mts_s: 20, mtf_s: 45, mtn_s: 8}\n"
+    )
+    argv = {
+        "reactive": ["makespan", "reactive", "--p-success", "0.5", "--mts", "32", "--mtf", "69"],
+        "preemptive": CALCULATOR,
+        "observed": ["makespan", "observed", str(counts)],
+        "decide": ["makespan", "decide", str(counts), "--draws", "200"],
+        "stage": ["makespan", "stage", "--help"],
+    }[sub]
+    code = (
+        "import sys\nfrom preempt import cli\n"
+        f"try:\n    cli.main({argv!r})\nexcept SystemExit:\n    pass\n"
+        f"print(sorted({{m.split('.')[0] for m in sys.modules}} & set({HEAVY!r})))\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout + done.stderr
+
+
+def _error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    """stderr of `preempt argv`, which must exit 2."""
+    with pytest.raises(SystemExit) as exc:
+        cli.main(argv)
+    assert exc.value.code == 2
+    return capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    ("typed", "meant"),
+    [("--catch", "--catch-rate"), ("--false", "--false-abort-rate"), ("--p-sucess", "--p-success")],
+)
+def test_a_typo_or_abbreviation_names_the_option_meant(
+    typed: str, meant: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = [typed if a == meant else a for a in CALCULATOR]
+    err = _error(argv, capsys)
+    assert f"unknown option {typed}; did you mean {meant}?" in err
+    assert err.startswith("usage: preempt makespan preemptive "), err  # its own usage
+
+
+def test_a_typo_of_a_required_option_is_named_before_it_is_missing(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    typo = ["makespan", "reactive", "--p-sucess", "0.5", "--mts", "32", "--mtf", "69"]
+    err = _error(typo, capsys)
+    assert "unknown option --p-sucess; did you mean --p-success?" in err
+    assert "required" not in err
+    assert err.startswith("usage: preempt makespan reactive ")
+
+
+def test_a_stray_argument_gets_the_subcommands_usage(capsys: pytest.CaptureFixture[str]) -> None:
+    err = _error([*CALCULATOR, "extra"], capsys)
+    assert err.startswith("usage: preempt makespan preemptive ")
+    assert "unrecognized arguments: extra" in err
+
+
+def test_a_misspelt_subcommand_names_the_one_meant(capsys: pytest.CaptureFixture[str]) -> None:
+    err = _error(["makespan", "preemtive", "--mts", "20"], capsys)
+    assert "did you mean preemptive?" in err
+    assert err.startswith("usage: preempt makespan ")
+    assert "did you mean makespan?" in _error(["makespann", "reactive"], capsys)
+
+
+def test_negative_numbers_and_attached_values_are_not_typos(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    err = _error(["makespan", "reactive", "--p-success=0.5", "--mts", "-3", "--mtf", "69"], capsys)
+    assert "unknown option" not in err
+    assert "--mts" in err  # the range error of the negative time, not a typo
+
+
+def _parsers(parser: argparse.ArgumentParser) -> list[argparse.ArgumentParser]:
+    """`parser` and every subparser below it."""
+    found = [parser]
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in dict.fromkeys(action.choices.values()):
+                found += _parsers(sub)
+    return found
+
+
+@pytest.mark.parametrize("name", list(cli.COMMANDS))
+def test_no_parser_accepts_abbreviations(name: str) -> None:
+    parsers = _parsers(cli.build_parser(name))
+    assert len(parsers) > len(cli.COMMANDS)
+    for parser in parsers:
+        assert isinstance(parser, CommandParser), parser.prog
+        assert parser.allow_abbrev is False, parser.prog
+
+
+def test_nearest_prefers_the_one_option_a_prefix_abbreviates() -> None:
+    options = ["--undecided-rate", "--undecided-success-rate", "--false-abort-rate"]
+    assert nearest("--false", options) == "--false-abort-rate"
+    assert nearest("--undecided", options) == "--undecided-rate"
+    assert nearest("--zzz", options) is None
+
+
+def _fake_command(run: object) -> object:
+    module = SimpleNamespace(__doc__="fake", add_arguments=lambda parser: None, run=run)
+    return lambda name: module
+
+
+def test_sigterm_is_an_interrupt_that_exits_143(
+    monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """A real SIGTERM to this process while a command runs: the handler that `main` installs
+    raises (so `preempt.io`'s writers clean up) and `main` returns 128 + 15."""
+    seen = {}
+
+    def run(args: argparse.Namespace) -> int:
+        seen["handler"] = signal.getsignal(signal.SIGTERM)
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(10)  # the signal interrupts this
+        return 0
+
+    before = signal.getsignal(signal.SIGTERM)
+    monkeypatch.setattr(cli.importlib, "import_module", _fake_command(run))
+    start = time.perf_counter()
+    assert cli.main(["detect"]) == 143 == cli.EXIT_TERMINATED
+    assert time.perf_counter() - start < 5
+    assert seen["handler"] is cli._terminate
+    assert "terminated (SIGTERM)" in caplog.text
+    assert signal.getsignal(signal.SIGTERM) is before  # the caller's handler is back
+
+
+def test_ctrl_c_still_exits_130(monkeypatch: pytest.MonkeyPatch) -> None:
+    def run(args: argparse.Namespace) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli.importlib, "import_module", _fake_command(run))
+    assert cli.main(["detect"]) == 130 == cli.EXIT_INTERRUPTED
