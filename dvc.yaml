@@ -11,6 +11,7 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -37,6 +38,7 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -46,6 +48,7 @@ stages:
       - src/preempt/data/preprocess.py
       - src/preempt/data/store.py
       - src/preempt/data/validate.py
+      - src/preempt/stages/validate.py
     params:
       - data.experiments
       - data.contact
@@ -63,6 +66,7 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -240,6 +244,7 @@ stages:
       - src/preempt/errors.py
       - src/preempt/io.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/yamlio.py
@@ -295,6 +300,7 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -969,6 +975,7 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1086,6 +1093,7 @@ stages:
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
       - src/preempt/paper.py
@@ -1122,6 +1130,7 @@ stages:
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
       - src/preempt/paper.py
@@ -1232,6 +1241,7 @@ stages:
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
       - src/preempt/paper.py
@@ -1268,6 +1278,7 @@ stages:
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
       - src/preempt/paper.py
@@ -1648,6 +1659,7 @@ stages:
       - src/preempt/makespan/chains.py
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
+      - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/makespan/sweep.py
       - src/preempt/numfmt.py
@@ -1982,6 +1994,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/sim_closed_loop.py
       - src/preempt/figures/style.py
+      - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -1990,6 +2003,9 @@ stages:
     params:
       - figures
       - detect.threshold
+      - stats.bootstrap_resamples
+      - stats.confidence
+      - seed
     outs:
       - paper_figures/fig_sim_closed_loop.png:
           cache: false

@@ -62,6 +62,8 @@ _OURS = Figure(
     width="single",
 )
 _RENDER = Figure("sequence", params=("sim", "seed"))
+#: the settings of a figure's own episode bootstrap (figures.uncertainty.Bootstrap)
+_BOOTSTRAP = ("stats.bootstrap_resamples", "stats.confidence", "seed")
 #: the zoo models cross-fitted beside paper_fcn (dvc.yaml's crossfit foreach)
 _CROSSFIT_OTHERS = ("khanna_fcn", "gru", "transformer", "minirocket")
 
@@ -138,7 +140,7 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
                 "attempts": "metrics/sim/closed_loop_attempts.csv",
                 "metrics": "metrics/sim/closed_loop.json",
             },
-            ("detect.threshold",),
+            ("detect.threshold", *_BOOTSTRAP),
         ),
     }
 )

@@ -26,8 +26,6 @@ INTERVAL_WORDS: Mapping[str, str] = {
     "wilson": "Wilson 95 % interval",
     "seeds": "each seed a marker",
 }
-#: the params that set the figures' own bootstraps (those of experiment_stats)
-BOOTSTRAP_PARAMS = ("stats.bootstrap_resamples", "stats.confidence", "seed")
 #: marker per training seed (0, 1, 2, ...), so seeds can be told apart in every panel
 SEED_MARKERS = ("o", "^", "s", "v", "D", "P")
 

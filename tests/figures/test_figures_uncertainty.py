@@ -1,0 +1,85 @@
+"""The shared uncertainty rule and the plain-word names, and the figures that use them."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.figure import Figure
+
+from preempt import vocabulary
+from preempt.figures import sim_closed_loop
+from preempt.figures.style import Style
+from preempt.figures.uncertainty import Bootstrap, mean_interval, seed_marker, wilson
+
+BOOT = Bootstrap(replicates=2000, confidence=0.95, seed=0)
+
+
+def test_the_episode_bootstrap_interval_holds_the_mean_and_narrows_with_n() -> None:
+    rng = np.random.default_rng(1)
+    few, many = rng.exponential(60.0, 30), rng.exponential(60.0, 600)
+    lo, hi = mean_interval(few, BOOT)
+    assert lo < few.mean() < hi
+    lo2, hi2 = mean_interval(many, BOOT)
+    assert hi2 - lo2 < (hi - lo) / 2  # 20 times the episodes: about a quarter the width
+    assert mean_interval(few, BOOT) == (lo, hi)  # seeded: the same replicates every time
+
+
+def test_wilson_matches_the_textbook_value() -> None:
+    lo, hi = wilson(8, 10)  # Wilson (1927): 8 of 10 -> 0.490 to 0.943
+    assert lo == pytest.approx(0.4902, abs=1e-3) and hi == pytest.approx(0.9433, abs=1e-3)
+    assert np.isnan(wilson(0, 0)[0])
+    assert seed_marker(0) != seed_marker(1) != seed_marker(2)
+
+
+def test_plain_names_for_every_config_name() -> None:
+    assert vocabulary.model_name("paper_fcn") == "paper's FCN"
+    assert vocabulary.model_name("gru@ensemble") == "GRU, fold ensemble"
+    assert vocabulary.model_name("new_model") == "new model"  # unknown: still no underscore
+    assert vocabulary.arm_name("khanna_stream") == "Khanna & Narayan FCN, stream segments"
+    assert vocabulary.calibrator_name("identity") == "raw"
+    assert vocabulary.rule_name(0.9, 0, 0.02) == "θ 0.90 from contact"
+    assert vocabulary.rule_name(0.79, 300, 0.02) == "θ 0.79, 6.0 s after contact"
+    assert vocabulary.decision_period_name(25, 0.02) == "decides every 0.5 s"
+    assert vocabulary.decision_period_name(1, 0.02) == "decides every sample"
+
+
+def _closed_loop() -> tuple[pd.DataFrame, pd.DataFrame]:
+    episodes = pd.DataFrame(
+        {
+            "policy": ["reactive"] * 4 + ["preemptive"] * 4,
+            "attempts": [1, 2, 3, 1, 1, 2, 2, 1],
+            "makespan_s": [20.0, 90.0, 160.0, 25.0, 21.0, 50.0, 60.0, 24.0],
+        }
+    )
+    attempts = pd.DataFrame(
+        {"policy": ["reactive"] * 4, "label": [0, 1, 0, 1], "peak_p_failure": [0.95, 0.1, 0.9, 0.2]}
+    )
+    return episodes, attempts
+
+
+def test_sim_closed_loop_merges_equal_predictions_and_draws_each_mean_s_interval(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    equal = {"eq9_derived_step1_s": 80.0, "eq1": {"derived_step1_s": 57.4, "eq1_printed_s": 57.4}}
+    merged = sim_closed_loop.predictions({"predictions": equal})["preemptive"]
+    assert len(merged) == 1 and "derived = printed" in merged[0][0]
+    apart = {"eq1": {"derived_step1_s": 60.0, "eq1_printed_s": 55.0}}
+    assert len(sim_closed_loop.predictions({"predictions": apart})["preemptive"]) == 2
+    drawn: list[Figure] = []
+    monkeypatch.setattr(
+        sim_closed_loop, "save_figure", lambda fig, out, style: drawn.append(fig) or {}
+    )
+    episodes, attempts = _closed_loop()
+    sim_closed_loop.make(
+        episodes, {"predictions": equal}, tmp_path / "f", Style(), attempts, 0.9, BOOT
+    )
+    ax, bx, cx, _ = drawn[0].axes
+    assert ax.get_ylabel() == "episodes per 20 s bin"  # the bin width is said
+    assert not bx.lines[2:]  # the CDFs carry no unexplained vertical lines
+    texts = [t.get_text() for t in cx.texts]
+    reactive = mean_interval(episodes["makespan_s"].to_numpy()[:4], BOOT)
+    assert f"  73.8 s ({reactive[0]:.1f}–{reactive[1]:.1f})" in texts
+    assert [t.get_text() for t in cx.get_yticklabels()][-1].startswith("Eq. 1 derived = printed")
