@@ -246,6 +246,7 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/yamlio.py
       - src/preempt/stages/__init__.py
@@ -1706,20 +1707,28 @@ stages:
   fig_ablation:
     cmd: preempt figure fig_ablation --out paper_figures/fig_ablation --params params.yaml
       --input summary=metrics/ablation/summary.json
+      --input comparison=metrics/ablation/comparison.json
     deps:
       - metrics/ablation/summary.json
+      - metrics/ablation/comparison.json
       - src/preempt/__init__.py
+      - src/preempt/analysis/__init__.py
+      - src/preempt/analysis/experiment_stats.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/episodes.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/ablation.py
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
+      - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/vocabulary.py
     params:
       - figures
     outs:

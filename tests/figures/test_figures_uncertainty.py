@@ -83,3 +83,44 @@ def test_sim_closed_loop_merges_equal_predictions_and_draws_each_mean_s_interval
     reactive = mean_interval(episodes["makespan_s"].to_numpy()[:4], BOOT)
     assert f"  73.8 s ({reactive[0]:.1f}–{reactive[1]:.1f})" in texts
     assert [t.get_text() for t in cx.get_yticklabels()][-1].startswith("Eq. 1 derived = printed")
+
+
+def _ablation() -> tuple[dict, dict]:
+    arms = ("paper_stream", "paper_windows")
+    auc = {("paper_stream", 0): 0.97, ("paper_stream", 1): 1.0, ("paper_windows", 0): 0.9,
+           ("paper_windows", 1): 0.95}  # fmt: skip
+    jobs = [{"config": a, "seed": s, "val_window_auc": auc[a, s]} for a in arms for s in (0, 1)]
+    configs = [
+        {"config": a, "val_window_auc_mean": np.mean([auc[a, 0], auc[a, 1]]),
+         "val_window_auc_sd": 0.05}
+        for a in arms
+    ]  # fmt: skip
+    diffs = [auc["paper_windows", s] - auc["paper_stream", s] for s in (0, 1)]
+    comparison = {
+        "comparisons": [
+            {"id": "sampling", "baseline": "paper_stream", "alternative": "paper_windows",
+             "metrics": {"val_window_auc": {"seeds": [0, 1], "diff_per_seed": diffs,
+                                            "diff_mean": float(np.mean(diffs)),
+                                            "paired_t_p": 0.5}}}
+        ]
+    }  # fmt: skip
+    return {"configurations": configs, "jobs": jobs}, comparison
+
+
+def test_ablation_tells_seeds_apart_stays_under_auc_one_and_draws_the_differences(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from preempt.figures import ablation
+
+    drawn: list[Figure] = []
+    monkeypatch.setattr(ablation, "save_figure", lambda fig, out, style: drawn.append(fig) or {})
+    summary, comparison = _ablation()
+    ablation.make(summary, tmp_path / "a", Style(), comparison)
+    values, differences = (ax for ax in drawn[0].axes if ax.get_visible())
+    assert values.get_xlim()[1] <= 1.0  # no whisker, no axis past AUC 1
+    markers = {line.get_marker() for line in values.lines if line.get_marker() != "|"}
+    assert markers == {seed_marker(0), seed_marker(1)}
+    seeds_x = sorted(x for line in differences.lines for x in line.get_xdata()[:1])
+    assert seeds_x[0] == pytest.approx(-0.07) and "(p 0.50)" in differences.texts[0].get_text()
+    labels = [t.get_text() for t in differences.get_yticklabels()]
+    assert labels == ["random windows − stream segments\n(paper's FCN)"]

@@ -100,7 +100,13 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
             {"plots": "metrics/train_live/plots/metrics", "train": "metrics/train.json"},
             ("train.monitor",),
         ),
-        "fig_ablation": Figure("ablation", {"summary": "metrics/ablation/summary.json"}),
+        "fig_ablation": Figure(
+            "ablation",
+            {
+                "summary": "metrics/ablation/summary.json",
+                "comparison": "metrics/ablation/comparison.json",
+            },
+        ),
         "fig_threshold": Figure(
             "threshold",
             {
