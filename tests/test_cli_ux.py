@@ -4,7 +4,9 @@ abbreviations, SIGTERM handled as Ctrl-C (issue 26)."""
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import resource
 import signal
 import subprocess
 import sys
@@ -40,19 +42,34 @@ CALCULATOR = [
 HEAVY = ("pandas", "torch", "scipy", "sympy", "matplotlib", "hydra", "omegaconf", "lightning")
 
 
-def _best_of_three(argv: list[str]) -> float:
-    """The fastest of three runs of `preempt argv` (a loaded machine slows some runs)."""
-    times = []
+def _best_of_three(argv: list[str]) -> tuple[float, float]:
+    """The fastest of three runs of `preempt argv`: (wall, CPU) seconds. CPU time (user +
+    system) hardly grows when other jobs share the cores; wall time does."""
+    runs = []
     for _ in range(3):
-        start = time.perf_counter()
-        subprocess.run([PREEMPT, *argv], capture_output=True, check=True, timeout=60)
-        times.append(time.perf_counter() - start)
-    return min(times)
+        before, start = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
+        subprocess.run([PREEMPT, *argv], capture_output=True, check=True, timeout=120)
+        wall, after = time.perf_counter() - start, resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+        runs.append((wall, cpu))
+    return min(w for w, _ in runs), min(c for _, c in runs)
 
 
-@pytest.mark.parametrize("argv", [CALCULATOR, [*CALCULATOR[:2], "--help"]], ids=["run", "help"])
+ANSWER_AND_HELP = pytest.mark.parametrize(
+    "argv", [CALCULATOR, [*CALCULATOR[:2], "--help"]], ids=["run", "help"]
+)
+
+
+@ANSWER_AND_HELP
+def test_the_calculator_needs_under_a_second_of_cpu(argv: list[str]) -> None:
+    assert _best_of_three(argv)[1] < 1.0  # it was 2 s before the heavy imports were deferred
+
+
+@ANSWER_AND_HELP
 def test_the_calculator_answers_within_a_second(argv: list[str]) -> None:
-    assert _best_of_three(argv) < 1.0
+    if os.getloadavg()[0] > (os.cpu_count() or 1):
+        pytest.skip("more runnable jobs than cores: wall time measures the others")
+    assert _best_of_three(argv)[0] < 1.0
 
 
 @pytest.mark.parametrize("sub", ["reactive", "preemptive", "observed", "decide", "stage"])
@@ -192,3 +209,33 @@ def test_ctrl_c_still_exits_130(monkeypatch: pytest.MonkeyPatch) -> None:
 
     monkeypatch.setattr(cli.importlib, "import_module", _fake_command(run))
     assert cli.main(["detect"]) == 130 == cli.EXIT_INTERRUPTED
+
+
+def _answer(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    assert cli.main(argv) == 0
+    return capsys.readouterr().out
+
+
+def test_one_number_is_recommended_with_its_rule(capsys: pytest.CaptureFixture[str]) -> None:
+    words = _answer(CALCULATOR, capsys).splitlines()
+    assert [line for line in words if "recommended" in line] == [words[0]]
+    assert words[0].startswith("Preemptive makespan: 32.778 s")
+    assert words[1].startswith("  rule: the derived form, one 1 s step per attempt")
+    assert "use this" not in "\n".join(words)
+    same = _answer([*CALCULATOR, "--same-attempts"], capsys).splitlines()
+    assert same[0].startswith("Preemptive makespan: 30.926 s")
+    assert same[1].startswith("  rule: the continuous form, as MTS/MTF/MTN are measured")
+
+
+@pytest.mark.parametrize("same", [False, True])
+def test_the_recommended_number_in_json(same: bool, capsys: pytest.CaptureFixture[str]) -> None:
+    flags = ["--same-attempts"] if same else []
+    out = json.loads(_answer([*CALCULATOR, *flags, "--json"], capsys))
+    rec, form = out["recommended"], "continuous_s" if same else "derived_s"
+    assert rec["form"] == form and rec["makespan_s"] == out[form]
+    assert rec["reactive_s"] == out["reactive_baseline"][form]
+    assert rec["saved_s"] == pytest.approx(rec["reactive_s"] - rec["makespan_s"])
+    assert ("continuous" if same else "derived") in rec["rule"].split(",")[0]
+    reactive = ["makespan", "reactive", "--p-success", "0.5", "--mts", "32", "--mtf", "69"]
+    rec = json.loads(_answer([*reactive, *flags, "--json"], capsys))["recommended"]
+    assert rec["makespan_s"] == pytest.approx(101.0 if same else 103.0)  # 32 + 69 (+ 2 steps)

@@ -85,7 +85,7 @@ def _observations(path: Path) -> Observations:
     return Observations.from_mapping(raw, str(path))
 
 
-#: What each form is, printed beside its number: which one to use, and why.
+#: What each form is (key `use` of --json): which one to report, and when the other.
 USE_DERIVED = (
     "use the derived form: the chain's expected makespan, one step per attempt (the "
     "paper's convention)"
@@ -94,22 +94,53 @@ USE_CONTINUOUS = (
     "use the continuous form instead when MTS, MTF and MTN are measured from the same "
     "attempts (then it is their measured mean makespan, by construction)"
 )
+#: The rule that chose the one recommended number (docs/makespan.md, "Two time models").
+RULE_DERIVED = (
+    "the derived form, one {step:g} s step per attempt: the paper's convention and this "
+    "project's (decision 0007); with --same-attempts (MTS/MTF/MTN measured from the same "
+    "attempts as the rates) the continuous form"
+)
+RULE_CONTINUOUS = (
+    "the continuous form, as MTS/MTF/MTN are measured from the same attempts as the rates "
+    "(--same-attempts): it is then their mean makespan by construction; the derived form "
+    "adds the paper's {step:g} s per attempt"
+)
+
+
+def recommended(out: dict[str, Any], same_attempts: bool) -> dict[str, Any]:
+    """The one number to report (`form` of the summary), the rule that chose it and, for a
+    preemptive summary, its reactive baseline and the saving in the same form."""
+    form = "continuous_s" if same_attempts else "derived_s"
+    rule = RULE_CONTINUOUS if same_attempts else RULE_DERIVED
+    rec: dict[str, Any] = {
+        "form": form,
+        "makespan_s": out[form],
+        "rule": rule.format(step=out["step_s"]),
+    }
+    if "reactive_baseline" in out:
+        base = out["reactive_baseline"][form]
+        rec |= {"reactive_s": base, "saved_s": base - out[form]}
+        rec["saved_pct"] = 100.0 * rec["saved_s"] / base
+    return rec
 
 
 def _words(out: dict[str, Any]) -> str:
-    """A reactive or preemptive summary in words, saying which number to use."""
+    """A reactive or preemptive summary in words: the recommended number first, its rule."""
+    rec = out["recommended"]
     if "regime" in out:
-        lines = [f"Preemptive makespan (regime {out['regime']}):"]
+        title = f"Preemptive makespan: {rec['makespan_s']:.3f} s   <- recommended"
+        title += f" (regime {out['regime']})"
         printed = "Eq. 1 as printed:              "
         why = "for comparison only: its denominator omits P_NCF"
     else:
-        lines = ["Reactive makespan:"]
+        title = f"Reactive makespan: {rec['makespan_s']:.3f} s   <- recommended"
         printed = "Eq. 9 as printed:              "
         why = "equals the derived form"
-    lines += [
-        f"  derived (step {out['step_s']:g} s per attempt): {out['derived_s']:.3f} s   <- use this",
-        f"  continuous time:                {out['continuous_s']:.3f} s   <- use this instead "
-        "when MTS/MTF/MTN are measured from the same attempts",
+    lines = [
+        title,
+        f"  rule: {rec['rule']}",
+        f"  derived (step {out['step_s']:g} s per attempt): {out['derived_s']:.3f} s",
+        f"  continuous time:                {out['continuous_s']:.3f} s",
         f"  {printed} {out['printed_s']:.3f} s   ({why})",
     ]
     if "monte_carlo_s" in out:
@@ -120,18 +151,23 @@ def _words(out: dict[str, Any]) -> str:
     lines.append(f"  expected attempts per episode:  {out['expected_attempts']:.3f}")
     if "reactive_baseline" in out:
         b = out["reactive_baseline"]
-        verdict = "saves" if out["preemption_saves_time"] else "does NOT save"
+        verdict = "saves" if rec["saved_s"] > 0 else "does NOT save"
         lines += [
-            f"Reactive baseline from the same inputs: derived {b['derived_s']:.3f} s, "
-            f"continuous {b['continuous_s']:.3f} s",
-            f"Preemption {verdict} time: {out['saved_s']:+.3f} s ({out['saved_pct']:+.1f} %)",
+            f"Reactive baseline from the same inputs, same form: {rec['reactive_s']:.3f} s "
+            f"(derived {b['derived_s']:.3f} s, continuous {b['continuous_s']:.3f} s)",
+            f"Preemption {verdict} time: {rec['saved_s']:+.3f} s ({rec['saved_pct']:+.1f} %)",
         ]
     return "\n".join(lines)
 
 
-def _with_use(out: dict[str, Any]) -> dict[str, Any]:
-    """The summary plus `use`: which of its numbers to report, and when the other."""
-    return {**out, "use": {"derived_s": USE_DERIVED, "continuous_s": USE_CONTINUOUS}}
+def _with_use(out: dict[str, Any], same_attempts: bool) -> dict[str, Any]:
+    """The summary plus `use` (which of its numbers to report, and when the other) and
+    `recommended` (the one number, by the rule of `--same-attempts`)."""
+    return {
+        **out,
+        "use": {"derived_s": USE_DERIVED, "continuous_s": USE_CONTINUOUS},
+        "recommended": recommended(out, same_attempts),
+    }
 
 
 def _derive(args: argparse.Namespace) -> None:
@@ -143,7 +179,8 @@ def _derive(args: argparse.Namespace) -> None:
 
 def _reactive(args: argparse.Namespace) -> None:
     p = ReactiveParams(args.p_success, args.mts, args.mtf)
-    out = _with_use(reactive_summary(p, args.simulate, args.seed, args.step_s))
+    summary = reactive_summary(p, args.simulate, args.seed, args.step_s)
+    out = _with_use(summary, args.same_attempts)
     emit(out, args.json, _words(out))
 
 
@@ -198,7 +235,8 @@ def preemptive_params(args: argparse.Namespace) -> PreemptiveParams:
 
 def _preemptive(args: argparse.Namespace) -> None:
     p = preemptive_params(args)
-    out = _with_use(preemptive_summary(p, args.simulate, args.seed, args.step_s))
+    summary = preemptive_summary(p, args.simulate, args.seed, args.step_s)
+    out = _with_use(summary, args.same_attempts)
     emit(out, args.json, _words(out))
 
 
@@ -231,7 +269,8 @@ def _breakeven(args: argparse.Namespace) -> None:
 
 
 def _observed(args: argparse.Namespace) -> None:
-    out = observed_summary(_observations(args.file), args.simulate, args.seed, args.step_s)
+    summary = observed_summary(_observations(args.file), args.simulate, args.seed, args.step_s)
+    out = _with_use(summary, args.same_attempts)
     head = f"From {out['attempts_observed']} observed attempts in {args.file}:\n"
     emit(out, args.json, head + _words(out))
 

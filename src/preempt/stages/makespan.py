@@ -111,6 +111,17 @@ def _add_seed_and_step(p: argparse.ArgumentParser, step_help: str) -> None:
     )
 
 
+def _add_same_attempts(p: argparse.ArgumentParser) -> None:
+    """--same-attempts: the switch of the rule that picks the one recommended number."""
+    p.add_argument(
+        "--same-attempts",
+        action="store_true",
+        help="MTS/MTF/MTN are measured from the same attempts as the rates or counts: "
+        "recommend the continuous form, their mean makespan by construction (default: the "
+        "derived form, the paper's convention)",
+    )
+
+
 def _add_sim(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--simulate",
@@ -150,6 +161,7 @@ def _add_reactive(sub: Any) -> None:
     )
     _add_task_times(r)
     _add_sim(r)
+    _add_same_attempts(r)
     _add_json(r)
 
 
@@ -195,7 +207,8 @@ def _add_preemptive(sub: Any) -> None:
         "the classifier EITHER as rates (--p-success, --catch-rate, --false-abort-rate, "
         "--undecided-rate: shares of the successes / failures, converted by "
         "preempt.makespan.rates) OR as the six joint per-attempt P_X summing to 1 "
-        "(--p-tp ... --p-ncf). The answer to use is the derived form; see docs/makespan.md.",
+        "(--p-tp ... --p-ncf). One number is recommended, with the rule that chose it (the "
+        "derived form, or the continuous one with --same-attempts); see docs/makespan.md.",
         "--p-success 0.6 --catch-rate 0.85 --false-abort-rate 0.10 --undecided-rate 0.05 "
         "--mts 20 --mtf 45 --mtn 8",
     )
@@ -211,6 +224,7 @@ def _add_preemptive(sub: Any) -> None:
     _add_task_times(p)
     _add_mtn(p)
     _add_sim(p)
+    _add_same_attempts(p)
     _add_json(p)
 
 
@@ -260,6 +274,7 @@ def _add_observed(sub: Any) -> None:
     )
     o.add_argument("file", type=Path, help="YAML or JSON file of counts and mean times")
     _add_sim(o)
+    _add_same_attempts(o)
     _add_json(o)
 
 
