@@ -11,9 +11,17 @@ signed exponent) load as *strings*, `yes`/`off` as booleans, `017` as the octal 
   `.nan`;
 - everything else, dates included, is a string.
 
-`load_text` reads JSON with `json` (exact, fast, tabs allowed) when the text is a JSON
-document, and YAML through `Loader` otherwise. Quoted scalars stay strings in both, so a
-caller that wants a boolean can tell `false` from `"false"`.
+`load_text` reads JSON with `json` (exact, fast, tabs allowed; strict: no `NaN` or
+`Infinity`) when the text is a JSON document, and YAML through `Loader` otherwise. Quoted
+scalars stay strings in both, so a caller that wants a boolean can tell `false` from
+`"false"`.
+
+Bounded (`preempt.readers`): `load_file` reads only a regular file of at most
+`MAX_BYTES`; YAML's nesting and alias expansion are counted on the parser's events
+before anything is built (a "billion laughs" file is refused); JSON's nesting is capped.
+A key given twice in one mapping is refused, and so are two keys that differ only in
+case (`tp` and `TP`: the readers of counts match outcome names without case, so one would
+silently replace the other).
 """
 
 from __future__ import annotations
@@ -24,6 +32,13 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+
+from preempt import readers
+
+#: the largest document `load_file` reads (counts files and retry graphs are small)
+MAX_BYTES = 1024 * 1024
+#: a key that merges another mapping in (`<<: *base`): its keys may be overridden
+_MERGE = "tag:yaml.org,2002:merge"
 
 #: libyaml's parser where it is installed (the resolvers below are Python either way).
 _Base: type[yaml.SafeLoader] = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
@@ -42,12 +57,30 @@ _FLOAT_RE = re.compile(
 )
 
 
-class DocumentError(ValueError):
+class DocumentError(readers.InputFileError):
     """The text is not a YAML/JSON document; the message names the source and line."""
 
 
 class Loader(_Base):  # type: ignore[misc,valid-type]
     """A safe loader whose plain scalars follow the YAML 1.2 core schema (module docstring)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
+        """The mapping, refused where a key repeats (exactly or but for case)."""
+        seen: dict[str, str] = {}
+        for key_node, _ in node.value:
+            if key_node.tag == _MERGE or not isinstance(key_node, yaml.ScalarNode):
+                continue
+            folded = key_node.value.casefold()
+            if folded in seen:
+                raise yaml.constructor.ConstructorError(
+                    None,
+                    None,
+                    f"the key {readers.quote(key_node.value)} repeats "
+                    f"{readers.quote(seen[folded])} (keys are matched without case); keep one",
+                    key_node.start_mark,
+                )
+            seen[folded] = key_node.value
+        return super().construct_mapping(node, deep)
 
 
 def _construct_int(loader: yaml.BaseLoader, node: yaml.ScalarNode) -> int:
@@ -80,40 +113,87 @@ def _looks_like_json(text: str) -> bool:
     return text.lstrip()[:1] in ("{", "[")
 
 
-def _one_line(err: yaml.YAMLError) -> str:
+def _unique_pairs(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    """A JSON object's pairs as a dict, refused where a key repeats (exactly or but for case)."""
+    seen: dict[str, str] = {}
+    for key, _ in pairs:
+        if key.casefold() in seen:
+            raise ValueError(
+                f"the key {readers.quote(key)} repeats {readers.quote(seen[key.casefold()])} "
+                "(keys are matched without case); keep one"
+            )
+        seen[key.casefold()] = key
+    return dict(pairs)
+
+
+def _tab_line(text: str, last: int) -> int | None:
+    """The first line (1-based) up to `last` whose indentation holds a tab, if any."""
+    for number, line in enumerate(text.splitlines()[:last], start=1):
+        if "\t" in line[: len(line) - len(line.lstrip(" \t"))]:
+            return number
+    return None
+
+
+def _one_line(err: yaml.YAMLError, text: str) -> str:
     """PyYAML's several-line message as one line: where, what, and while doing what."""
     mark = getattr(err, "problem_mark", None)
+    syntax = isinstance(err, yaml.scanner.ScannerError | yaml.parser.ParserError)
+    tab = _tab_line(text, mark.line + 1 if mark is not None else len(text)) if syntax else None
+    if tab is not None:
+        return f"line {tab}: a tab indents this line; YAML indents with spaces"
     where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
     problem = getattr(err, "problem", None) or str(err).splitlines()[0]
     context = getattr(err, "context", None)
     return f"{where}not valid YAML/JSON: {problem}" + (f" ({context})" if context else "")
 
 
+def _load_json(text: str, source: str) -> Any:
+    """JSON as `readers.parse_json` reads it, with duplicate keys refused without case."""
+    try:
+        value = json.loads(
+            text, parse_constant=readers.refuse_constant, object_pairs_hook=_unique_pairs
+        )
+    except RecursionError:
+        raise DocumentError(
+            f"{source}: nested deeper than {readers.MAX_DEPTH} levels; flatten it"
+        ) from None
+    readers.check_depth(value, source)
+    return value
+
+
 def load_text(text: str, source: str = "document") -> Any:
     """The document in `text` (JSON or YAML); `DocumentError` names `source` and the line."""
-    if _looks_like_json(text):
-        try:
-            return json.loads(text)
-        except json.JSONDecodeError as err:
-            if source.lower().endswith(".json"):
-                raise DocumentError(
-                    f"{source}: line {err.lineno}: not valid JSON: {err.msg}"
-                ) from err
-            # Not JSON: YAML flow style (`{a: 1}`) is read below.
-        except ValueError as err:  # e.g. an integer literal beyond Python's digit limit
-            raise DocumentError(f"{source}: not readable: {err}") from err
     try:
+        if _looks_like_json(text):
+            try:
+                return _load_json(text, source)
+            except json.JSONDecodeError as err:
+                if source.lower().endswith(".json"):
+                    raise DocumentError(
+                        f"{source}: line {err.lineno}: not valid JSON: {err.msg}"
+                    ) from None
+                # Not JSON: YAML flow style (`{a: 1}`) is read below.
+            except readers.InputFileError:
+                raise
+            except ValueError as err:  # NaN, a repeated key, an integer beyond the digit limit
+                raise DocumentError(f"{source}: not readable: {err}") from None
+        readers.check_yaml_events(text, source, Loader)
         return yaml.load(text, Loader=Loader)  # noqa: S506 (Loader is a SafeLoader)
     except yaml.YAMLError as err:
-        raise DocumentError(f"{source}: {_one_line(err)}") from err
+        raise DocumentError(f"{source}: {_one_line(err, text)}") from None
     except (ValueError, RecursionError) as err:
-        raise DocumentError(f"{source}: not readable: {err}") from err
+        if isinstance(err, DocumentError):
+            raise
+        if isinstance(err, readers.InputFileError):
+            raise DocumentError(str(err)) from None
+        raise DocumentError(f"{source}: not readable: {readers.cut(str(err), 200)}") from None
 
 
 def load_file(path: Path | str) -> Any:
-    """The document in the file at `path`; `DocumentError` on unreadable or invalid text."""
+    """The document in the regular file at `path` (at most `MAX_BYTES`); `DocumentError`
+    on an unreadable file or invalid text."""
     try:
-        text = Path(path).read_text()
-    except (OSError, UnicodeDecodeError) as err:
-        raise DocumentError(f"{path}: cannot read: {err}") from err
+        text = readers.read_text(path, "a YAML or JSON document", MAX_BYTES)
+    except readers.InputFileError as err:
+        raise DocumentError(str(err)) from None
     return load_text(text, str(path))

@@ -35,9 +35,11 @@ def test_pyyaml_alone_reads_numbers_as_strings() -> None:
     assert load_text("x: 1e-15")["x"] == 1e-15
 
 
-def test_nan_is_a_float() -> None:
+def test_nan_is_a_float_in_yaml_and_refused_in_json() -> None:
     assert math.isnan(load_text("x: .nan")["x"])
-    assert math.isnan(load_text('{"x": NaN}', "doc.json")["x"])
+    for constant in ("NaN", "Infinity", "-Infinity"):
+        with pytest.raises(DocumentError, match="strict JSON has no NaN"):
+            load_text(f'{{"x": {constant}}}', "doc.json")
 
 
 def test_json_with_tabs_is_read_as_json() -> None:
@@ -64,10 +66,10 @@ def test_errors_are_one_line_with_the_place(text: str, source: str, where: str) 
 
 
 def test_load_file_names_the_file(tmp_path: Path) -> None:
-    with pytest.raises(DocumentError, match=r"missing\.yaml: cannot read"):
+    with pytest.raises(DocumentError, match=r"missing\.yaml: no such file"):
         load_file(tmp_path / "missing.yaml")
     (tmp_path / "bin.yaml").write_bytes(b"\xff\xfe\x00")
-    with pytest.raises(DocumentError, match=r"bin\.yaml: cannot read"):
+    with pytest.raises(DocumentError, match=r"bin\.yaml: line 1: not UTF-8 text"):
         load_file(tmp_path / "bin.yaml")
     (tmp_path / "ok.yaml").write_text("a: [1e-15]\n")
     assert load_file(tmp_path / "ok.yaml") == {"a": [1e-15]}

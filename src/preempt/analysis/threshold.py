@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from preempt import tables
 from preempt.analysis.select import (
     Grid,
     Selection,
@@ -43,6 +44,7 @@ from preempt.analysis.select import (
 from preempt.detect.rule import NEG, NONE, POS
 from preempt.errors import UserError
 from preempt.makespan.formulas import PAPER_STEP_S, reactive_array
+from preempt.readers import InputFileError
 
 #: The columns of a scores file: required, then optional.
 REQUIRED_COLUMNS = ("attempt", "time_s", "score", "outcome")
@@ -61,13 +63,20 @@ class ScoresError(UserError, ValueError):
 
 
 def read_scores(path: Path) -> tuple[Traces, list[str]]:
-    """The traces of a scores file and the attempt ids in their order (module doc)."""
+    """The traces of a scores file and the attempt ids in their order (module doc).
+
+    Read through `preempt.tables`: a regular file only, header checked before any row,
+    no compression inferred from the name.
+    """
     try:
-        table = pd.read_csv(path, dtype={"attempt": str, "outcome": str}, nrows=MAX_ROWS + 1)
-    except FileNotFoundError:
-        raise ScoresError(f"{path}: no such file") from None
-    except (OSError, ValueError) as err:
-        raise ScoresError(f"{path}: not a readable CSV ({err})") from err
+        table = tables.table(
+            path,
+            "a scores file (docs/formats.md)",
+            dtype={"attempt": str, "outcome": str},
+            nrows=MAX_ROWS + 1,
+        )
+    except InputFileError as err:
+        raise ScoresError(str(err)) from None
     return traces_from_table(table, str(path))
 
 
@@ -271,6 +280,12 @@ def choose_rule(
         sel = cross_validate(grid, s, dur, folds, seed)
     except ValueError as err:  # folds beyond the attempts
         raise ScoresError(str(err)) from err
+    if sel.cv_makespan_s is None:
+        raise ScoresError(
+            "the cross-validated makespan is undefined: Eq. 1 on the out-of-fold decisions is "
+            "not finite (typically no held-out success runs to completion under its fold's "
+            "rule); try higher --thresholds, later --start-offsets or more attempts"
+        )
     code, time_s = out_of_fold(grid, sel, s, folds, seed)
     ones = np.ones(s.size)
     reactive = reactive_step1(s, dur, ones)
@@ -282,11 +297,16 @@ def choose_rule(
         draws[b, 1] = reactive_step1(s, dur, w)
     tail = 100 * (1 - mass) / 2
     finite = np.isfinite(draws).all(axis=1)
-    kept = draws[finite] if finite.any() else np.full((1, 2), np.nan)
+    if not finite.any():
+        raise ScoresError(
+            "no bootstrap resample of the attempts gives a finite makespan (each lacks a "
+            "completed success); give more attempts of both outcomes"
+        )
+    kept = draws[finite]
     lo, hi = np.percentile(kept[:, 0], [tail, 100 - tail])
     saving = kept[:, 1] - kept[:, 0]
     slo, shi = np.percentile(saving, [tail, 100 - tail])
-    cv = sel.cv_makespan_s if sel.cv_makespan_s is not None else math.inf
+    cv = sel.cv_makespan_s
     return RuleChoice(
         selection=sel,
         grid=grid,

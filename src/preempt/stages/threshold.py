@@ -102,7 +102,8 @@ def run(args: argparse.Namespace) -> int:
         out["counts_file"] = str(args.counts)
     if args.plot is not None:
         out["plot"] = str(rule_curve.draw(choice, args.plot))
-    sys.stdout.write((json.dumps(out, indent=2) if args.json else _words(out)) + "\n")
+    text = json.dumps(out, indent=2, allow_nan=False) if args.json else _words(out)
+    sys.stdout.write(text + "\n")
     return 0
 
 
