@@ -6,7 +6,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import re
 import resource
+import shlex
 import signal
 import subprocess
 import sys
@@ -17,6 +19,7 @@ from types import SimpleNamespace
 import pytest
 
 from preempt import cli
+from preempt.paths import PROJECT_ROOT
 from preempt.stages._help import CommandParser, nearest
 
 PREEMPT = str(Path(sys.executable).with_name("preempt"))
@@ -239,3 +242,35 @@ def test_the_recommended_number_in_json(same: bool, capsys: pytest.CaptureFixtur
     reactive = ["makespan", "reactive", "--p-success", "0.5", "--mts", "32", "--mtf", "69"]
     rec = json.loads(_answer([*reactive, *flags, "--json"], capsys))["recommended"]
     assert rec["makespan_s"] == pytest.approx(101.0 if same else 103.0)  # 32 + 69 (+ 2 steps)
+
+
+def _help(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
+    with pytest.raises(SystemExit) as exc:
+        cli.main([*argv, "--help"])
+    assert exc.value.code == 0
+    return capsys.readouterr().out
+
+
+def _example_lines(text: str) -> list[str]:
+    """The command lines of a help text's examples, continuation lines joined."""
+    joined = re.sub(r" \\\n\s+", " ", text)
+    return [line.strip() for line in joined.splitlines() if line.strip().startswith("preempt ")]
+
+
+@pytest.mark.parametrize("name", list(cli.COMMANDS))
+def test_no_example_lost_its_line_continuation(
+    name: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A `\\` left single in a docstring joins two lines with a run of spaces."""
+    for line in _example_lines(_help([name], capsys)):
+        assert not re.search(r"\S {3,}--", line), line
+
+
+def test_the_graph_example_names_a_file_that_exists(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    (example,) = _example_lines(_help(["makespan", "graph"], capsys))
+    argv = shlex.split(example)[1:]
+    monkeypatch.chdir(PROJECT_ROOT)
+    assert cli.main(argv) == 0
+    assert "expected time to absorption" in capsys.readouterr().out

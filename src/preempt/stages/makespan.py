@@ -323,7 +323,7 @@ def _add_graph(sub: Any) -> None:
         "time to absorption of any retry graph (YAML/JSON spec)",
         "FILE: states [{name, dwell_s, absorbing}], edges [{src, dst, prob, kind}], "
         "start. See preempt.makespan.spec and docs/makespan.md.",
-        "graph.yaml --given Done",
+        "examples/retry_graph.yaml --given Done",
     )
     g.add_argument("file", type=Path, help="YAML or JSON spec of the retry graph")
     g.add_argument(

@@ -10,7 +10,7 @@ folders). The roles are what the later stages read: `training` (attempts to trai
 classifier on), `reactive` (episodes without preemption), `preemptive` (episodes with
 it); give the ones you have. `preempt collect`'s output holds training and reactive:
 
-  preempt preprocess --raw sim_data --params params.yaml --out my_store \
+  preempt preprocess --raw sim_data --params params.yaml --out my_store \\
       --experiment training=Twist-Training --experiment reactive=Twist-Reactive-Verification
 
 Example:
