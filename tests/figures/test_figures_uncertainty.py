@@ -124,3 +124,18 @@ def test_ablation_tells_seeds_apart_stays_under_auc_one_and_draws_the_difference
     assert seeds_x[0] == pytest.approx(-0.07) and "(p 0.50)" in differences.texts[0].get_text()
     labels = [t.get_text() for t in differences.get_yticklabels()]
     assert labels == ["random windows − stream segments\n(paper's FCN)"]
+
+
+def test_fig5abc_decision_star_leaves_the_output_visible_and_says_what_it_decided() -> None:
+    from preempt.figures import detector_traces
+
+    style = Style()
+    _, (ax, bx) = style.figure(ncols=2)
+    detector_traces._decision(ax, 16.9, np.array([0.03, 0.97]), 1, 17.0, style)
+    star = ax.lines[0]
+    assert star.get_marker() == "*" and star.get_markerfacecolor() == "none"  # hollow
+    assert ax.texts[0].get_text().startswith("Neg at 16.9 s, P = 0.97\n(its only output")
+    assert ax.texts[0].get_horizontalalignment() == "right"  # late: words to its left
+    detector_traces._decision(bx, 16.9, np.array([0.99, 0.01]), 40, 70.0, style)
+    assert bx.texts[0].get_text() == "Pos at 16.9 s, P = 0.99"
+    assert bx.texts[0].get_horizontalalignment() == "left"  # early: words to its right

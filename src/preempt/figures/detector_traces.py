@@ -86,6 +86,25 @@ def _panel_title(title: str, aid: int, attempts: pd.DataFrame, name: str, n: int
     return f"{title}\nattempt {aid}: {truth}, {name}\n({RULES[title][1]} of the {n} {group})"
 
 
+def _decision(
+    ax: Any, time_s: float, probs: np.ndarray, outputs: int, end_s: float, style: Style
+) -> None:
+    """The decision: a hollow star around the deciding output (so the output stays
+    visible) and, in words, what was decided when; with a single output, that it was
+    the only one (the Neg stopped the attempt)."""
+    p_fail, p_success = float(probs[1]), float(probs[0])
+    word, value = ("Neg", p_fail) if p_fail >= p_success else ("Pos", p_success)
+    ax.plot(time_s, value, "*", mfc="none", mec="black", mew=0.9, ms=11, label="decision")
+    note = f"{word} at {time_s:.1f} s, P = {value:.2f}"
+    if outputs == 1 and word == "Neg":
+        note += "\n(its only output: the Neg\nstopped the attempt)"
+    right = time_s < 0.5 * end_s  # the words on the side with room, inside the panel
+    ax.annotate(note, (time_s, value), xytext=(8 if right else -8, -16),
+                textcoords="offset points", ha="left" if right else "right", va="top",
+                fontsize=style.small_font,
+                bbox={"fc": "white", "ec": "none", "alpha": 0.85, "pad": 0.5})  # fmt: skip
+
+
 def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> dict[str, Path]:
     """Write the 3 x 3 figure (forces, torques, detector output; one column per outcome)."""
     chosen = pick(store.attempts)
@@ -96,6 +115,7 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
     exp = store.attempts[store.attempts["experiment"] == "preemptive"]
     pool_names = outcomes(exp)
     names = outcomes(store.attempts.loc[shown])
+    spans: list[float] = []
     for col, (title, aid) in enumerate(chosen.items()):
         allowed = dict(PANELS)[title]
         if aid is None:
@@ -121,7 +141,7 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
         for column, outcome in ((1, "failure"), (0, "success")):  # legend order kept
             det.plot(
                 a.t, a.detector[:, column], color=style.outcomes[outcome], lw=1.2,
-                marker=".", ms=3, label=f"P({outcome})",
+                marker=".", ms=4, label=f"P({outcome})",
             )  # fmt: skip
         det.axhline(threshold, color="black", ls=":", lw=0.8, label=f"threshold {threshold:g}")
         first = a.info["detector_first_time_s"]
@@ -134,13 +154,14 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
         decided = a.info["detector_decision_time_s"]
         if np.isfinite(decided):
             at = a.detector[int(a.info["detector_decision_index"])]
-            det.plot(decided, float(np.nanmax(at)), "*", color="black", ms=7, label="decision")
+            _decision(det, decided, at, int(np.isfinite(a.detector[:, 0]).sum()), a.t[-1], style)
+        spans.append(float(a.t[-1]))
         det.set_ylim(-0.05, 1.05)
         det.set_xlabel("time in attempt (s)")
         n = int(pool_names.isin(allowed).sum())
         axes[0, col].set_title(
             _panel_title(title, aid, store.attempts, names[aid], n), loc="left",
-            fontsize=style.font_size,
+            fontsize=style.small_font,
         )  # fmt: skip
         for row in (0, 1):
             axes[row, col].set_ylim(-1.1, 1.1)
@@ -154,8 +175,9 @@ def make(store: Any, out_stem: str | Path, style: Style, threshold: float) -> di
                 handles.setdefault(label, h)
     fig.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=5, frameon=False)
     fig.suptitle(
-        "Preemptive experiment: F/T and the authors' recorded detector",
-        x=0.01, ha="left", fontsize=style.large_font,
+        "Preemptive experiment: F/T and the authors' recorded detector.\nEach column's "
+        f"time axis spans its own attempt ({', '.join(f'{t:.0f}' for t in spans)} s long)",
+        x=0.01, ha="left", fontsize=style.font_size,
     )  # fmt: skip
     return save_figure(fig, out_stem, style)
 
