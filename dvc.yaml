@@ -1053,6 +1053,7 @@ stages:
       - src/preempt/figures/sim_view.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
@@ -1097,6 +1098,7 @@ stages:
       - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -1134,6 +1136,7 @@ stages:
       - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -1179,6 +1182,7 @@ stages:
       - src/preempt/makespan/measured.py
       - src/preempt/makespan/params.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1211,6 +1215,7 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/timing_confusion.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1245,6 +1250,7 @@ stages:
       - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -1282,6 +1288,7 @@ stages:
       - src/preempt/makespan/regime.py
       - src/preempt/makespan/spec.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -1322,6 +1329,7 @@ stages:
       - src/preempt/figures/sim_view.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
@@ -1358,6 +1366,7 @@ stages:
       - src/preempt/models/__init__.py
       - src/preempt/models/base.py
       - src/preempt/models/fcn.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1394,6 +1403,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1448,6 +1458,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1504,6 +1515,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1560,6 +1572,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1593,6 +1606,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1626,6 +1640,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1664,6 +1679,7 @@ stages:
       - src/preempt/makespan/spec.py
       - src/preempt/makespan/sweep.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1691,6 +1707,7 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/training_curves.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1724,6 +1741,7 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1759,6 +1777,7 @@ stages:
       - src/preempt/figures/threshold.py
       - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1799,6 +1818,7 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1825,6 +1845,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1850,6 +1871,7 @@ stages:
       - src/preempt/figures/registry.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1905,6 +1927,7 @@ stages:
       - src/preempt/models/rocket.py
       - src/preempt/models/transformer.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1941,6 +1964,7 @@ stages:
       - src/preempt/makespan/formulas.py
       - src/preempt/makespan/params.py
       - src/preempt/numfmt.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
@@ -1969,6 +1993,7 @@ stages:
       - src/preempt/figures/sim_calibration.py
       - src/preempt/figures/style.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
       - src/preempt/schema.py
@@ -2005,6 +2030,7 @@ stages:
       - src/preempt/figures/style.py
       - src/preempt/figures/uncertainty.py
       - src/preempt/io.py
+      - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py

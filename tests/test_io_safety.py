@@ -446,8 +446,16 @@ def test_fetch_and_preprocess_replace_their_own_outputs_and_a_forced_folder(
     fetch = ["fetch", "--params", str(path), "--out"]
     assert main([*fetch, str(raw)]) == 0 and io.is_marked(raw)
     assert main([*fetch, str(raw)]) == 0  # its own output: replaced without --force
-    assert main([*fetch, str(user_dir), "--force"]) == 0
-    assert not (user_dir / "notes.txt").exists() and io.is_marked(user_dir)
+    before = _files(user_dir)
+    refused([*fetch, str(user_dir), "--force"], user_dir)  # someone's files: never (issue 28)
+    assert _files(user_dir) == before
+    checkout = tmp_path / "checkout"  # a `dvc checkout` copy: fetch's own files, no marker
+    checkout.mkdir()
+    for rel, data in _files(raw).items():
+        if rel != MARKER:
+            (checkout / rel).parent.mkdir(parents=True, exist_ok=True)
+            (checkout / rel).write_bytes(data)
+    assert main([*fetch, str(checkout), "--force"]) == 0 and io.is_marked(checkout)
 
     preprocess = ["preprocess", "--raw", str(raw), "--params", str(path), "--out"]
     assert main([*preprocess, str(store)]) == 0 and io.is_marked(store)

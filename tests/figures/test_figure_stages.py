@@ -158,7 +158,9 @@ def test_a_bad_model_file_is_one_line(tmp_path: Path, caplog: pytest.LogCaptureF
     pd.DataFrame([row]).to_csv(decisions, index=False)
     model = tmp_path / "model.pt"
     model.write_bytes(b"not a checkpoint")
-    args = ["fig5b_true_negative", "--out", str(tmp_path / "f"), "--input", f"store={tmp_path}"]
+    store = tmp_path / "store"  # an output is never inside an input folder (issue 28)
+    store.mkdir()
+    args = ["fig5b_true_negative", "--out", str(tmp_path / "f"), "--input", f"store={store}"]
     args += ["--input", f"model={model}", "--input", f"decisions={decisions}"]
     rc, errors = _figure(args, caplog)
     assert rc == 2 and len(errors) == 1

@@ -7,9 +7,10 @@ whichever source is used, every extracted file must match the SHA-256 manifest c
 in the project (`data.source.manifest`), so the output is byte-identical or the stage fails.
 
 Extraction is defensive: only regular files and folders, no absolute paths, no `..`, no
-links or devices, one top folder (stripped). Everything is written into a temporary
-sibling of the output and moved into place only after every file checked out, so an
-interrupted or failed fetch leaves the previous data/raw, or none, never part of one.
+links or devices, one top folder (stripped). Everything, the download too, is written
+into a temporary sibling of the output and moved into place only after every file checked
+out, so an interrupted or failed fetch leaves the previous data/raw, or none, never part
+of one; and a killed one leaves a temporary that the next write of the output removes.
 """
 
 from __future__ import annotations
@@ -242,7 +243,7 @@ def _copy_hashed(source: IO[bytes], target: Path) -> str:
 
 @contextmanager
 def _archive(source: Source, work_dir: Path, mirror: Path | None) -> Iterator[Path]:
-    """The archive file: the mirror's copy, or a download removed afterwards."""
+    """The archive file: the mirror's copy, or a download into `work_dir` removed afterwards."""
     if mirror is not None:
         path = mirror / source.archive_name
         if not path.is_file():
@@ -272,8 +273,7 @@ def fetch(source: Source, out: str | Path, mirror: Path | None = None) -> int:
     """Fetch, verify and atomically install the dataset at `out`; the number of files."""
     out = Path(out)
     manifest = read_manifest(source.manifest)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with _archive(source, out.parent, mirror) as archive, io.atomic_dir(out) as tmp:
+    with io.atomic_dir(out) as tmp, _archive(source, tmp, mirror) as archive:
         n = extract_verified(archive, tmp, manifest, source.skip)
     log.info("fetched %d files into %s, all matching %s", n, out, source.manifest)
     return n

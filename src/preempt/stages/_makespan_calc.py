@@ -19,6 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from preempt import outpaths
 from preempt.columns import OUTCOMES
 from preempt.makespan.decision import Observations, decide
 from preempt.makespan.params import MakespanInputError, PreemptiveParams, ReactiveParams
@@ -243,6 +244,7 @@ def _preemptive(args: argparse.Namespace) -> None:
 def _breakeven(args: argparse.Namespace) -> None:
     from preempt.makespan.breakeven import TaskPoint, break_even_all  # SciPy
 
+    outpaths.check({"--plot": args.plot})
     point = TaskPoint(user_rates(args), args.mts, args.mtf, args.mtn)
     results = break_even_all(point, args.step_s)
     out: dict[str, Any] = {

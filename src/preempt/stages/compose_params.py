@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 import logging
 
-from preempt import config, io
+from preempt import config, io, outpaths
+from preempt.paths import CONF_DIR
 
 log = logging.getLogger(__name__)
 
@@ -24,6 +25,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check({"--out": args.out}, inputs=[CONF_DIR])
     params = config.compose(args.overrides)
     io.write_text(args.out, config.dump_params(params))
     log.info("wrote %s", args.out)

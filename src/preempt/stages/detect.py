@@ -23,7 +23,7 @@ import argparse
 import logging
 from pathlib import Path
 
-from preempt import config, io
+from preempt import config, io, outpaths
 from preempt.analysis.detect import evaluate
 from preempt.analysis.measured import json_safe, measured_makespans, measured_preemptive, read_stats
 from preempt.data.store import Store
@@ -56,6 +56,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check(
+        {
+            "--out": args.out,
+            "--decisions": args.decisions,
+            "--operating-point": args.operating_point,
+        },
+        inputs=[args.store, args.params, args.model, args.experiment_stats],
+    )
     params = config.load_params(args.params)
     store = Store.load(args.store)
     scorer = load_scorer(args.model) if args.model is not None else None

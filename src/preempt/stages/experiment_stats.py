@@ -18,7 +18,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from preempt import config, io
+from preempt import config, io, outpaths
 from preempt.analysis.experiment_stats import Conventions, compute
 from preempt.data.store import Store
 
@@ -44,6 +44,7 @@ def conventions(params: dict[str, Any]) -> Conventions:
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check({"--out": args.out}, inputs=[args.store, args.params])
     out = compute(Store.load(args.store).attempts, conventions(config.load_params(args.params)))
     io.write_json(args.out, out)
     r, p = out["reactive"], out["preemptive"]

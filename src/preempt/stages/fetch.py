@@ -15,8 +15,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from preempt import config, io
-from preempt.data.fetch import FetchError, Source, fetch, mirror_from_env
+from preempt import config, io, outpaths
+from preempt.data.fetch import FetchError, Source, fetch, mirror_from_env, read_manifest
 
 log = logging.getLogger(__name__)
 
@@ -29,9 +29,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     source = Source.from_params(config.load_params(args.params)["data"]["source"])
+    mirror = mirror_from_env()
     try:
+        outpaths.check(
+            dirs={"--out": args.out},
+            inputs=[args.params, source.manifest, mirror / source.archive_name if mirror else None],
+            force=args.force,
+            writes=read_manifest(source.manifest),
+        )
         with io.output_dirs(args.out, force=args.force):
-            fetch(source, args.out, mirror_from_env())
+            fetch(source, args.out, mirror)
     except FetchError as err:
         log.error("%s", err)
         return 1

@@ -21,7 +21,7 @@ import importlib
 import logging
 from pathlib import Path
 
-from preempt import config
+from preempt import config, outpaths
 from preempt.figures.registry import FIGURES, Figure
 from preempt.figures.style import FigureInputError, Style
 
@@ -85,6 +85,14 @@ def run(args: argparse.Namespace) -> int:
     inputs = checked_inputs(args.name, figure, args.input)
     params = config.load_params(args.params)
     style = Style.from_params(params)
+    outpaths.check_name("--out", args.out)
+    outpaths.check(
+        {
+            f"--out (.{s})": args.out.with_name(f"{args.out.name}.{s}")
+            for s in figure.suffixes(style.formats)
+        },
+        inputs=[args.params, *inputs.values()],
+    )
     module = importlib.import_module(figure.module_name)
     written = module.draw(args.name, inputs, args.out, style, params)
     log.info("%s: %s", args.name, ", ".join(str(p) for p in written.values()))

@@ -16,7 +16,7 @@ import argparse
 import logging
 from pathlib import Path
 
-from preempt import config, io
+from preempt import config, io, outpaths
 from preempt.figures import dvc_stages
 
 log = logging.getLogger(__name__)
@@ -29,6 +29,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check({"--dvc": args.dvc}, inputs=[args.params])  # rewritten in place
     formats = tuple(config.section(config.load_params(args.params), "figures", "formats"))
     stages = dvc_stages.figure_stages(args.dvc.resolve().parent, formats)
     current = args.dvc.read_text()

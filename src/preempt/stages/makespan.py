@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from preempt import io
+from preempt import io, outpaths
 from preempt.makespan.decision import (
     DEFAULT_CREDIBLE_MASS,
     DEFAULT_DRAWS,
@@ -452,6 +452,10 @@ def headline(numbers: dict[str, Any]) -> dict[str, float]:
 
 
 def _stage(args: argparse.Namespace) -> int:
+    outpaths.check(
+        {"--metrics": args.metrics, "--sweep": args.sweep, "--headline": args.headline},
+        inputs=[args.stats, args.params, args.operating_point],
+    )
     from preempt import config  # Hydra: for the stage only
 
     cfg = config.load_params(args.params)["makespan"]

@@ -26,11 +26,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from preempt import config, io
+from preempt import config, io, outpaths
 from preempt.data.preprocess import Settings, build_store
-from preempt.data.store import Store
+from preempt.data.store import ATTEMPTS_FILE, META_FILE, SAMPLES_FILE, Store
 from preempt.data.validate import ValidationError
 from preempt.errors import UserError
+from preempt.stages.validate import problem_line
 
 log = logging.getLogger(__name__)
 
@@ -84,6 +85,33 @@ def experiments(given: list[tuple[str, str]] | None, params: dict[str, str]) -> 
     return dict(sorted(given, key=lambda pair: ROLES.index(pair[0])))
 
 
+def experiment_folders(roots: list[Path], experiments: dict[str, str]) -> list[Path]:
+    """Each experiment's folder under every root that holds it: what the command reads.
+
+    Refused: a folder outside its root (through `..` or a symlink; the help says "under
+    --raw"), and one folder for two roles (the same attempts would be in both).
+    """
+    found: dict[Path, str] = {}
+    for role, folder in experiments.items():
+        for root in dict.fromkeys(roots):
+            path = root / folder
+            if not path.is_dir():
+                continue
+            where = path.resolve()
+            if not where.is_relative_to(root.resolve()):
+                raise UserError(
+                    f"experiment {role}={folder}: {path} leads outside --raw {root} (to "
+                    f"{where}): name a folder under --raw"
+                )
+            if where in found:
+                raise UserError(
+                    f"experiment {role}={folder}: the folder of {found[where]} too; each "
+                    "role reads its own attempts: name another folder"
+                )
+            found[where] = f"{role}={folder}"
+    return list(found)
+
+
 def _log_counts(store: Store, out: Path, seconds: float) -> None:
     """Attempts and successes per experiment, then the totals."""
     counts = store.attempts.groupby("experiment", sort=False)["success"].agg(["size", "sum"])
@@ -101,14 +129,19 @@ def _log_counts(store: Store, out: Path, seconds: float) -> None:
 def run(args: argparse.Namespace) -> int:
     settings = Settings.from_params(config.load_params(args.params)["data"])
     settings = replace(settings, experiments=experiments(args.experiment, settings.experiments))
-    io.check_distinct([args.out], args.raw)
+    outpaths.check(
+        dirs={"--out": args.out},
+        inputs=[args.params, *experiment_folders(args.raw, settings.experiments)],
+        force=args.force,
+        writes=(ATTEMPTS_FILE, SAMPLES_FILE, META_FILE),
+    )
     t0 = time.perf_counter()
     with io.output_dirs(args.out, force=args.force):
         try:
             store = build_store(args.raw, settings)
         except ValidationError as err:
             for problem in err.problems:
-                sys.stdout.write(f"{problem}\n")
+                sys.stdout.write(problem_line(problem) + "\n")
             if any("experiment folder missing" in p.message for p in err.problems):
                 log.error("your own layout? name its folders: --experiment ROLE=FOLDER")
             files = len({p.file for p in err.problems})

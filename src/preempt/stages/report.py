@@ -21,7 +21,7 @@ import logging
 from pathlib import Path
 from typing import Any
 
-from preempt import config, io
+from preempt import config, io, outpaths
 from preempt.errors import UserError
 from preempt.report import SECTIONS
 from preempt.report import rows as results
@@ -75,6 +75,10 @@ def build(metrics: dict[str, Any], params: dict[str, Any]) -> list[results.Fragm
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check(
+        {flag: getattr(args, flag[2:]) for flag in ("--json", "--md", "--metrics", "--headline")},
+        inputs=[args.params, *(path for _key, path in args.input)],
+    )
     params = config.load_params(args.params)
     built = build(read_inputs(args.input), params)
     table = results.merge(built)

@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from preempt import io
+from preempt import io, outpaths
 from preempt.analysis.threshold import (
     DEFAULT_BOOTSTRAP,
     DEFAULT_THRESHOLDS,
@@ -83,6 +83,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    outpaths.check({"--counts": args.counts, "--plot": args.plot}, inputs=[args.scores])
     traces, _ids = read_scores(args.scores)
     thresholds = DEFAULT_THRESHOLDS if args.thresholds is None else np.array(args.thresholds)
     choice = choose_rule(

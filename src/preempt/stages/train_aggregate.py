@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from preempt import outpaths
 from preempt.training.aggregate import load_jobs, write_summary
 
 
@@ -23,6 +24,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="folder of the summary files")
 
 
+#: the files `write_summary` writes into --out
+SUMMARY_FILES = ("summary.csv", "summary.json", "summary.md", "summary.png")
+
+
 def run(args: argparse.Namespace) -> int:
+    outpaths.check(
+        {f"--out ({name})": args.out / name for name in SUMMARY_FILES},
+        inputs=[job for sweep in args.sweep for job in sweep.glob("*/metrics.json")],
+    )
     write_summary(load_jobs(*args.sweep), args.out)
     return 0

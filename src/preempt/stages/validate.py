@@ -27,6 +27,7 @@ from preempt.data.validate import (
     MAX_LINE_BYTES,
     MAX_PROBLEMS_PER_FILE,
     Limits,
+    Problem,
     validate_paths,
 )
 
@@ -56,6 +57,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def problem_line(problem: Problem) -> str:
+    """`file:line: problem` as one printable line: a file name or message holding a newline
+    (or another unprintable character, or bytes that are not UTF-8) is quoted with Python's
+    escapes, so that it cannot fake lines of its own."""
+    file, message = (t if t.isprintable() else ascii(t) for t in (problem.file, problem.message))
+    return f"{file}:{problem.line}: {message}"
+
+
 def run(args: argparse.Namespace) -> int:
     try:
         limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
@@ -67,7 +76,7 @@ def run(args: argparse.Namespace) -> int:
         log.error("no CSV files under %s", " ".join(map(str, args.paths)))
         return 1
     for problem in problems:
-        sys.stdout.write(f"{problem}\n")
+        sys.stdout.write(problem_line(problem) + "\n")
     bad = len({p.file for p in problems})
     if problems:
         log.error("%d of %d files have problems (%d listed)", bad, n_files, len(problems))
