@@ -70,3 +70,36 @@ def test_banner_only_for_a_synthetic_store(monkeypatch: pytest.MonkeyPatch, tmp_
     monkeypatch.setattr("preempt.figures.banner.project_file", lambda relative: None)
     banner = synthetic_banner()
     assert banner is not None and "this clone has no data/store" in banner["text/plain"]
+
+
+#: notebook 02's operating point as a 6-digit writer leaves it: Neg + Pos of the failures
+#: sum to 1.00000046 (the CI-sized training's point that once crashed the notebook)
+ROUNDED_POINT = """
+_committed = committed
+
+
+def committed(relative):
+    data = _committed(relative)
+    if relative.endswith("detect_operating_point.json"):
+        data = {**data, "neg_given_failure": 0.991736, "pos_given_failure": 0.00826446}
+    return data
+"""
+
+
+def test_makespan_notebook_rescales_a_rounded_point() -> None:
+    """Its set-up, the point and the calculator's cells, at ROUNDED_POINT: the note is shown
+    and the calculator accepts the rescaled rates (the notebook's `run` asserts exit 0)."""
+    path = PROJECT_ROOT / "notebooks" / "02_makespan_model.ipynb"
+    nb = nbformat.read(path, as_version=4)
+    setup, point, calculator = nb.cells[1], nb.cells[3], nb.cells[5]
+    calculator.source = calculator.source.split("\nfrom preempt.makespan import formulas")[0]
+    nb.cells = [setup, nbformat.v4.new_code_cell(ROUNDED_POINT), point, calculator]
+    client = NotebookClient(
+        nb, timeout=60, kernel_name="python3", resources={"metadata": {"path": str(path.parent)}}
+    )
+    client.execute()
+    shown = [out.get("data", {}).get("text/markdown", "") for out in nb.cells[2].outputs]
+    note = "neg_given_failure + pos_given_failure = 1.000000460000: rates rounded"
+    assert any(note in text for text in shown), shown
+    command = "".join(out.get("data", {}).get("text/markdown", "") for out in nb.cells[3].outputs)
+    assert "--undecided-failure-rate 0.0 " in command  # the rescaled rates leave none
