@@ -42,6 +42,7 @@ stages:
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
+      - src/preempt/stages/_defaults.py
       - src/preempt/stages/preprocess.py
       - src/preempt/data/__init__.py
       - src/preempt/data/contact.py

@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
 import re
 import resource
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -18,8 +20,12 @@ from types import SimpleNamespace
 
 import pytest
 
-from preempt import cli
+from preempt import cli, config
+from preempt.config import ConfigError
+from preempt.data.store import Store
 from preempt.paths import PROJECT_ROOT
+from preempt.stages import _defaults
+from preempt.stages._defaults import params_or_defaults
 from preempt.stages._help import CommandParser, nearest
 
 PREEMPT = str(Path(sys.executable).with_name("preempt"))
@@ -274,3 +280,33 @@ def test_the_graph_example_names_a_file_that_exists(
     monkeypatch.chdir(PROJECT_ROOT)
     assert cli.main(argv) == 0
     assert "expected time to absorption" in capsys.readouterr().out
+
+
+def test_own_folders_need_no_params_file(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, caplog: pytest.LogCaptureFixture
+) -> None:
+    """validate and preprocess on a user's folders, from a folder without params.yaml."""
+    shutil.copytree(PROJECT_ROOT / "examples" / "attempts", tmp_path / "attempts")
+    monkeypatch.chdir(tmp_path)
+    caplog.set_level(logging.INFO)
+    assert not Path("params.yaml").exists()
+    assert cli.main(["validate", "attempts", "--no-progress"]) == 0
+    roles = ["--experiment", "training=my-training", "--experiment", "reactive=my-reactive"]
+    assert cli.main(["preprocess", "--raw", "attempts", "--out", "store", *roles]) == 0
+    assert "no --params: the package's defaults" in caplog.text
+    assert set(Store.load("store").attempts["experiment"]) == {"training", "reactive"}
+
+
+def test_the_defaults_are_conf_composed() -> None:
+    assert params_or_defaults(None) == config.compose()
+    assert params_or_defaults(PROJECT_ROOT / "params.yaml") == config.load_params(
+        PROJECT_ROOT / "params.yaml"
+    )
+
+
+def test_without_defaults_installed_the_error_names_params(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(_defaults, "CONF_DIR", tmp_path / "conf")
+    with pytest.raises(ConfigError, match=r"give --params params\.yaml"):
+        params_or_defaults(None)

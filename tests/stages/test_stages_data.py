@@ -14,7 +14,7 @@ from preempt import cli
 #: command -> a complete argument list (paths need not exist: parsing fails first)
 ARGS = {
     "fetch": ["--out", "raw", "--params", "params.yaml"],
-    "preprocess": ["--raw", "raw", "--out", "store", "--params", "params.yaml"],
+    "preprocess": ["--raw", "raw", "--out", "store"],  # no --params: the package's defaults
 }
 
 

@@ -26,11 +26,12 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
-from preempt import config, io, outpaths
+from preempt import io, outpaths
 from preempt.data.preprocess import Settings, build_store
 from preempt.data.store import ATTEMPTS_FILE, META_FILE, SAMPLES_FILE, Store
 from preempt.data.validate import ValidationError
 from preempt.errors import UserError
+from preempt.stages._defaults import PARAMS_HELP, params_or_defaults
 from preempt.stages.validate import problem_line
 
 log = logging.getLogger(__name__)
@@ -46,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "once); each experiment folder must be under exactly one",
     )
     parser.add_argument("--out", type=Path, required=True, help="the store folder to write")
-    parser.add_argument("--params", type=Path, required=True, help="params.yaml")
+    parser.add_argument("--params", type=Path, default=None, help=PARAMS_HELP)
     parser.add_argument(
         "--experiment",
         action="append",
@@ -127,7 +128,7 @@ def _log_counts(store: Store, out: Path, seconds: float) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    settings = Settings.from_params(config.load_params(args.params)["data"])
+    settings = Settings.from_params(params_or_defaults(args.params)["data"])
     settings = replace(settings, experiments=experiments(args.experiment, settings.experiments))
     outpaths.check(
         dirs={"--out": args.out},
