@@ -25,10 +25,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from builders import params_file
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from preempt import config, outpaths
+from preempt import outpaths
 from preempt.cli import main
 from preempt.data.synthetic import SyntheticDataset, make_dataset
 from preempt.io import MARKER, MARKER_CONTENT, OutputError
@@ -37,21 +38,9 @@ from preempt.paths import CONF_DIR, PROJECT_ROOT
 PARAMS = PROJECT_ROOT / "params.yaml"
 SCORES = PROJECT_ROOT / "examples" / "scores.csv"
 BREAKEVEN = [
-    "makespan",
-    "breakeven",
-    "--p-success",
-    "0.6",
-    "--catch-rate",
-    "0.85",
-    "--false-abort-rate",
-    "0.1",
-    "--mts",
-    "20",
-    "--mtf",
-    "45",
-    "--mtn",
-    "8",
-]
+    "makespan", "breakeven", "--p-success", "0.6", "--catch-rate", "0.85",
+    "--false-abort-rate", "0.1", "--mts", "20", "--mtf", "45", "--mtn", "8",
+]  # fmt: skip
 
 Refused = Callable[[list[str], object], str]
 
@@ -326,8 +315,7 @@ def dataset(tmp_path_factory: pytest.TempPathFactory) -> SyntheticDataset:
 
 def _fetch_params(folder: Path, dataset: SyntheticDataset, manifest: Path, **source: str) -> Path:
     """params.yaml whose data.source names the synthetic archive's commit and `manifest`."""
-    params = config.load_params(PARAMS)
-    params["data"]["source"] |= {
+    source = {
         "repo_url": "https://example.invalid/o/Preemptive-BT_WRS-Bearing-Data",
         "commit": dataset.commit,
         "archive_url": "{repo_url}/archive/{commit}.tar.gz",
@@ -335,9 +323,7 @@ def _fetch_params(folder: Path, dataset: SyntheticDataset, manifest: Path, **sou
         "timeout_s": 30,
         **source,
     }
-    path = folder / "params.yaml"
-    path.write_text(yaml.safe_dump(params))
-    return path
+    return params_file(folder, {"data": {"source": source}})
 
 
 def test_fetch_never_deletes_its_manifest_or_the_project(
@@ -448,6 +434,7 @@ def stalled_server() -> Iterator[str]:
     finally:
         release.set()
         server.shutdown()
+        server.server_close()
         thread.join()
 
 
