@@ -1,11 +1,10 @@
-# Idle wall time (seconds) of each long DVC stage on the project's 2-core box, copied from
-# README.md's measured stage times of 2026-12-15 ("The long stages, measured then"; the
-# same table is in docs/timings.md): the only record of stage times until a timings
-# record exists (issue 24). Input of `python -m preempt.blast_radius`
-# (docs/blast_radius.md). Stages not listed (fetch, preprocess, experiment_stats, detect,
-# makespan, report, every fig* stage) take seconds.
+# Idle wall time (seconds) of each long DVC stage on the project's 2-core box, measured by
+# hand on 2026-12-15 (docs/timings.md, formerly the README's "long stages, measured
+# then"): the only record of stage times until a timings record exists (issue 24). Input
+# of `python -m preempt.blast_radius` (docs/blast_radius.md). Stages not listed (fetch,
+# preprocess, experiment_stats, detect, makespan, report, every fig* stage) take seconds.
 measured: 2026-12-15
-machine: the project's 2-core box, nearly idle (README.md)
+machine: the project's 2-core box, nearly idle (docs/timings.md)
 stages_s:
   train: 552                   # the same training as zoo_train@paper_fcn, idle
   ablation: 521                # 9 Hydra jobs

@@ -11,10 +11,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import pytest
 import yaml
 
 from preempt.paths import PROJECT_ROOT
 from preempt.report.rows import HEADLINE
+
+pytestmark = pytest.mark.slow  # integration: `dvc metrics show` on the project
 
 
 def _paths(entries: list[Any]) -> list[str]:

@@ -14,7 +14,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 from preempt.paths import PROJECT_ROOT
+
+pytestmark = pytest.mark.slow  # integration: `dvc status` of the whole project
 
 #: stages known to be stale on main, each with the reason and the fix; empty is the goal.
 KNOWN_STALE: set[str] = set()

@@ -19,6 +19,8 @@ from nbclient import NotebookClient
 from preempt.figures.banner import HEADLINE, synthetic_banner
 from preempt.paths import PROJECT_ROOT
 
+pytestmark = pytest.mark.slow  # integration: a Jupyter kernel per notebook
+
 NOTEBOOKS = sorted((PROJECT_ROOT / "notebooks").glob("*.ipynb"))
 REQUIRED = ("01_dataset_exploration", "02_makespan_model", "03_detector_on_attempts")
 #: the notebooks that draw the store (the others read committed metrics only)

@@ -19,6 +19,8 @@ from pipeline_copy import copy_project, run_dvc
 from preempt import config, paper_path
 from preempt.paths import PROJECT_ROOT
 
+pytestmark = pytest.mark.slow  # integration: `make paper-stages` and dry `dvc exp run`s in copies
+
 CORE = ["fetch", "preprocess", "experiment_stats", "train", "detect", "makespan", "report"]
 
 

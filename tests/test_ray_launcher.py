@@ -25,6 +25,8 @@ from hydra import compose, initialize_config_dir
 
 from preempt.paths import CONF_DIR, PROJECT_ROOT
 
+pytestmark = pytest.mark.slow  # integration: a local Ray head and a multirun on it
+
 APP = PROJECT_ROOT / "tests" / "ray_launcher_app.py"
 SWEEP = ["seed=0,1,2", "+episodes=2000"]
 #: Ray on loopback only, no usage stats, and never a cluster named by the caller's shell

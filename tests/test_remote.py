@@ -22,6 +22,8 @@ from pipeline_copy import run_dvc
 
 from preempt.paths import PROJECT_ROOT
 
+pytestmark = pytest.mark.slow  # integration: a local S3 server (moto) and dvc push/pull in a copy
+
 boto3 = pytest.importorskip("boto3")
 moto_server = pytest.importorskip("moto.server")
 

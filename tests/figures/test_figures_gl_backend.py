@@ -10,6 +10,8 @@ import sys
 
 import pytest
 
+pytestmark = pytest.mark.slow  # integration: a Python per render module (MuJoCo import)
+
 
 @pytest.mark.parametrize("module", ["preempt.figures.setup", "preempt.figures.sim_view"])
 def test_a_render_figure_module_picks_egl_without_mujoco_gl(module: str) -> None:
