@@ -139,3 +139,25 @@ def test_fig5abc_decision_star_leaves_the_output_visible_and_says_what_it_decide
     detector_traces._decision(bx, 16.9, np.array([0.99, 0.01]), 40, 70.0, style)
     assert bx.texts[0].get_text() == "Pos at 16.9 s, P = 0.99"
     assert bx.texts[0].get_horizontalalignment() == "left"  # early: words to its right
+
+
+def test_fig6_points_sit_at_the_experiment_and_a_cramped_note_names_its_side() -> None:
+    from preempt.figures import sweep
+
+    style = Style()
+    _, (ax, bx) = style.figure(ncols=2)
+    x = np.linspace(10.0, 95.0, 18)
+    d = pd.DataFrame(
+        {"value": x, "is_experimental": np.isclose(x, x[4]), "reactive_s": 100.0,
+         "preemptive_s": 80.0, "regime": np.where(x < 20.0, "mtn_ge_mts", "valid")}
+    )  # fmt: skip
+    meas = {p: sweep.Measured(m, (m - 15.0, m + 18.0), 120) for p, m in
+            (("reactive", 101.6), ("preemptive", 83.4))}  # fmt: skip
+    sweep._points(ax, d, meas, style)
+    xs = sorted({round(float(v), 6) for line in ax.lines for v in line.get_xdata()})
+    dodge = 0.012 * 85.0
+    assert xs == pytest.approx([x[4] - dodge, x[4], x[4] + dodge])  # about 1 s either side
+    sweep._switches(bx, d, style)
+    note = bx.texts[0]
+    assert note.get_text().startswith(" left of the dotted line:")  # too little room left
+    assert note.get_horizontalalignment() == "left"

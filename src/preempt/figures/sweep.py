@@ -4,10 +4,12 @@ Small multiples, one panel per swept parameter: the model's makespan of the reac
 the preemptive policy (Eq. 9 / Eq. 1 derived, the paper's 1 s step) against the
 parameter, all others at the experimental point, on one y-range (the region around the
 measured makespans). At the experimental value each panel marks the model (X) and the
-measured mean with its interval (circle and bar, `metrics/experiment_stats.json`), so the
-model's error is read off every panel. Shaded: preemption helps; dotted: a switch of
-Eq. 1's validity rule (`regime`), labelled with what changes there; the break-even
-value, where the saving changes sign, is printed at the border of the shade.
+measured mean with its 95 % bootstrap interval over episodes (a tick and bar,
+`metrics/experiment_stats.json`) just either side of the experiment's value (reactive
+left, preemptive right), so the model's error is read off every panel. Shaded:
+preemption helps; dotted: a switch of Eq. 1's validity rule (`regime`), labelled with
+what changes there; the break-even value, where the saving changes sign, is printed at
+the border of the shade.
 """
 
 from __future__ import annotations
@@ -20,6 +22,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib import patheffects
 from matplotlib.axes import Axes
 from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
@@ -110,24 +113,34 @@ def _shade(ax: Axes, x: np.ndarray, helps: np.ndarray, style: Style) -> None:
 
 
 def _switches(ax: Axes, d: pd.DataFrame, style: Style) -> None:
-    """A dotted line where the regime changes, labelled (right of it, an arrow pointing to
-    its side) with what the validity rule changes on the side off Eq. 1's chain."""
+    """A dotted line where the regime changes, labelled with what the validity rule
+    changes on the side off Eq. 1's chain: on that side where it has room, else on the
+    other side with the side said in words."""
     x, regime = d["value"].to_numpy(float), d["regime"].to_numpy(str)
+    span = float(x.max() - x.min()) or 1.0
     for i in np.flatnonzero(regime[1:] != regime[:-1]):
         at = 0.5 * (x[i] + x[i + 1])
         ax.axvline(at, color="#555555", lw=0.8, ls=":")
         left, right = regime[i], regime[i + 1]
-        off, arrow = (right, "→") if right != "valid" else (left, "←")
-        lines = SWITCHES.get(off, off).split("\n")
+        off_right = right != "valid"
+        lines = SWITCHES.get(right if off_right else left, right if off_right else left)
+        room = (x.max() - at if off_right else at - x.min()) / span
+        if room >= 0.4:  # on its own side
+            text, ha = (lines, "left") if off_right else (lines, "right")
+        else:
+            side = "right" if off_right else "left"
+            text, ha = (f"{side} of the dotted line:\n{lines}", "right" if off_right else "left")
+        pad = " " if ha == "left" else ""
         ax.text(
             at,
             0.97,
-            "\n".join([f" {arrow} {lines[0]}", *(f"    {line}" for line in lines[1:])]),
+            "\n".join(f"{pad}{line}{'' if pad else ' '}" for line in text.split("\n")),
             transform=ax.get_xaxis_transform(),
-            ha="left",
+            ha=ha,
             va="top",
             fontsize=style.small_font,
             color="#333333",
+            bbox={"fc": "white", "ec": "none", "pad": 0.3, "alpha": 0.8},
         )
 
 
@@ -147,31 +160,21 @@ def _break_even(ax: Axes, roots: list[float], style: Style) -> None:
 
 
 def _points(ax: Axes, d: pd.DataFrame, meas: Mapping[str, Measured], style: Style) -> None:
-    """The model (X) and the measured mean and interval (circle, bar) at the experiment."""
+    """The model (X) at the experiment's value, on its curve, and the measured mean (a
+    tick) with its interval (a bar) just either side of that value, reactive left,
+    preemptive right, so the two intervals stay apart where they overlap."""
     exp = d[d["is_experimental"].astype(bool)]
     if exp.empty:
         return
     x = float(exp["value"].iloc[0])
-    values = d["value"].to_numpy(float)
-    shift = 0.035 * float(np.ptp(values))  # beside the X, inside the panel
-    beside = x + shift if x + 2 * shift <= values.max() else x - shift
-    for pol in POLICIES:
+    dodge = 0.012 * float(np.ptp(d["value"].to_numpy(float)))
+    for pol, at in zip(POLICIES, (x - dodge, x + dodge), strict=True):
         colour = style.policy(pol)
         m = meas[pol]
-        ax.errorbar(
-            beside,
-            m.mean_s,
-            yerr=[[m.mean_s - m.ci_s[0]], [m.ci_s[1] - m.mean_s]],
-            fmt="o",
-            ms=4.5,
-            mfc="white",
-            mec=colour,
-            ecolor=colour,
-            elinewidth=1.0,
-            capsize=2,
-            zorder=4,
-        )
-        ax.plot(x, exp[f"{pol}_s"].iloc[0], "X", color=colour, ms=6, mec="black", mew=0.5, zorder=5)
+        halo = [patheffects.withStroke(linewidth=3.2, foreground="white")]  # off the curve
+        ax.plot([at, at], m.ci_s, color=colour, lw=1.1, zorder=4, path_effects=halo)
+        ax.plot([at], [m.mean_s], "_", ms=7, mew=1.6, color=colour, zorder=4, path_effects=halo)
+        ax.plot(x, exp[f"{pol}_s"].iloc[0], "X", color=colour, ms=5, mec="black", mew=0.5, zorder=5)
 
 
 def _legend(ax: Axes, meas: Mapping[str, Measured], style: Style) -> None:
@@ -185,8 +188,8 @@ def _legend(ax: Axes, meas: Mapping[str, Measured], style: Style) -> None:
         Patch(color=style.policy("preemptive"), alpha=0.2, label="preemption helps"),
         Line2D([], [], ls="", marker="X", color="#777777", mec="black", mew=0.5, ms=6,
                label="model at the experiment"),
-        Line2D([], [], ls="", marker="o", mfc="white", mec="#555555", ms=4.5,
-               label=f"measured mean, 95 % CI, beside\n(n = {n} episodes)"),
+        Line2D([], [], ls="-", marker="_", color="#555555", ms=7, mew=1.6, lw=1.1,
+               label=f"measured mean, 95 % interval\nover episodes (n = {n})"),
         Line2D([], [], color="#555555", lw=0.8, ls=":", label="validity-rule switch"),
     ]  # fmt: skip
     ax.legend(handles=handles, loc="upper left", frameon=False, borderaxespad=0.0)
