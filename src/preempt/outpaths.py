@@ -26,6 +26,9 @@ from preempt.io import OutputError
 #: what a temporary's name adds to its output's (`.NAME.<pid>.<8 hex>.tmp`, pid of 10 digits)
 TEMP_EXTRA = len("..0123456789.0123abcd.tmp")
 
+#: help of the commands' --force: io's rule, narrowed by `check`
+FORCE_HELP = f"{io.FORCE_HELP}, and only one holding nothing but this command's outputs"
+
 PathArg = str | Path | None
 
 _KINDS = (

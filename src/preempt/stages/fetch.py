@@ -24,7 +24,7 @@ log = logging.getLogger(__name__)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", type=Path, required=True, help="where the dataset goes")
     parser.add_argument("--params", type=Path, required=True, help="params.yaml")
-    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
+    parser.add_argument("--force", action="store_true", help=outpaths.FORCE_HELP)
 
 
 def run(args: argparse.Namespace) -> int:

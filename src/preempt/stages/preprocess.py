@@ -57,7 +57,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"an experiment of your own layout (repeatable; roles {', '.join(ROLES)}); "
         "replaces params data.experiments",
     )
-    parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
+    parser.add_argument("--force", action="store_true", help=outpaths.FORCE_HELP)
 
 
 #: The experiment roles the later stages read (keys of params `data.experiments`).
