@@ -94,6 +94,8 @@ def clone(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 
 def test_reading_the_results(clone: Path) -> None:
+    template = clone / ".venv/share/preempt/dvc_plots.html"  # what .dvc/config names
+    assert template.is_file(), f"{template.resolve()} missing: run make install"
     done = bash(clone, "\n".join(block(PATHS["results"])))
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-2000:]
     headline = json.loads((clone / "paper_figures/headline.json").read_text())
