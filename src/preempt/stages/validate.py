@@ -8,7 +8,8 @@ increasing order, label 0/1 and constant within a file, detector output (-50,
 Limits (a malformed input is a problem, never a crash or unbounded memory): anything
 but a regular file (a FIFO, a device, a link to one, a directory named .csv) is refused
 unread; so is a file over --max-file-mb; a line over --max-line-bytes is a problem of
-that line; at most --max-problems problems are listed per file, the rest counted.
+that line; at most --max-problems problems (itself capped) are listed per file, the rest
+counted.
 
 Example:
   preempt validate data/raw/Twist-Training my_attempts/new.csv
@@ -30,29 +31,37 @@ from preempt.data.validate import (
     Problem,
     validate_paths,
 )
+from preempt.stages.arguments import integer, real
 
 log = logging.getLogger(__name__)
+
+
+#: the most problems --max-problems may list per file: each costs memory until printed
+MAX_LISTED = 10_000
+#: the largest --max-file-mb: a file is streamed, but its problems are kept per file
+MAX_FILE_MB_LIMIT = 4096
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("paths", nargs="+", type=Path, help="CSV files or folders")
     parser.add_argument(
         "--max-line-bytes",
-        type=int,
+        type=integer(1, CSV_FIELD_LIMIT),
         default=MAX_LINE_BYTES,
-        help=f"longest line accepted, at most {CSV_FIELD_LIMIT} (default {MAX_LINE_BYTES})",
+        help=f"longest line accepted, in [1, {CSV_FIELD_LIMIT}] (default {MAX_LINE_BYTES})",
     )
     parser.add_argument(
         "--max-file-mb",
-        type=float,
+        type=real(0.0, MAX_FILE_MB_LIMIT, low_open=True),
         default=MAX_FILE_MB,
-        help=f"largest file read, MiB (default {MAX_FILE_MB})",
+        help=f"largest file read, MiB, in (0, {MAX_FILE_MB_LIMIT}] (default {MAX_FILE_MB})",
     )
     parser.add_argument(
         "--max-problems",
-        type=int,
+        type=integer(1, MAX_LISTED),
         default=MAX_PROBLEMS_PER_FILE,
-        help=f"problems listed per file (default {MAX_PROBLEMS_PER_FILE})",
+        help=f"problems listed per file, in [1, {MAX_LISTED}] (default {MAX_PROBLEMS_PER_FILE}; "
+        "the rest are counted)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
@@ -66,11 +75,7 @@ def problem_line(problem: Problem) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    try:
-        limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
-    except ValueError as err:
-        log.error("validate: %s", err)
-        return 2
+    limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
     n_files, problems = validate_paths(args.paths, limits, progress=not args.no_progress)
     if n_files == 0:
         log.error("no CSV files under %s", " ".join(map(str, args.paths)))
