@@ -7,10 +7,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from matplotlib.text import Text
 
 from preempt.figures import erratum
 from preempt.figures.print_size import measure_pdf
-from preempt.figures.style import FigureInputError, Style
+from preempt.figures.style import SUBSCRIPT_TEXT_PT, FigureInputError, Style, subscripted
 from preempt.makespan import formulas
 from preempt.makespan.params import PredictorRates
 from preempt.makespan.sweep import OperatingPoint, sweep
@@ -39,7 +40,19 @@ def test_erratum_png_at_single_column(tmp_path: Path, readable_png: Callable[[Pa
     out = erratum.make(_table(), tmp_path / "e", Style(dpi=60, formats=("png", "pdf")))
     readable_png(out["png"])
     size = measure_pdf(out["pdf"])
-    assert size.width_in <= 3.51 and size.min_font_pt >= 7.0
+    assert size.width_in <= 3.51 and size.min_font_pt >= 7.0 - 0.01  # subscripts too
+
+
+def test_erratum_writes_subscripts_as_subscripts(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    drawn = []
+    monkeypatch.setattr(erratum, "save_figure", lambda fig, out, style: drawn.append(fig) or {})
+    erratum.make(_table(), tmp_path / "e", Style())
+    texts = [t for t in drawn[0].findobj(Text) if t.get_text()]
+    assert not [t.get_text() for t in texts if "P_" in t.get_text().replace("P_{", "")]
+    sub = [t for t in texts if subscripted("P", "NCF") in t.get_text()]
+    assert len(sub) == 2 and all(t.get_fontsize() == SUBSCRIPT_TEXT_PT for t in sub)
 
 
 def test_erratum_refuses_a_table_it_cannot_read() -> None:

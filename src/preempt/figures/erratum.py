@@ -18,7 +18,13 @@ from typing import Any
 
 import pandas as pd
 
-from preempt.figures.style import FigureInputError, Style, save_figure
+from preempt.figures.style import (
+    SUBSCRIPT_TEXT_PT,
+    FigureInputError,
+    Style,
+    save_figure,
+    subscripted,
+)
 
 #: the sweep whose rows vary P_NCF with everything but P_TN held
 SWEPT = "neg_given_failure"
@@ -73,7 +79,7 @@ def make(
         for y, mfc in ((e["preemptive_s"], colour), (e["preemptive_printed_s"], "white")):
             ax.plot(e["p_ncf"], y, "o", ms=5, mfc=mfc, mec="black", mew=0.7, zorder=4)
         ax.annotate(
-            f"experiment, P_NCF = {e['p_ncf']:.3f}:\n"
+            f"at the experiment ({e['p_ncf']:.3f}):\n"
             f"derived {e['preemptive_s']:.1f} s, printed {e['preemptive_printed_s']:.1f} s",
             (e["p_ncf"], e["preemptive_printed_s"]),
             xytext=(12, -26),
@@ -91,20 +97,21 @@ def make(
             va="center",
             arrowprops={"arrowstyle": "-", "lw": 0.6, "color": "#555555"},
         )
+    fn, fp, tn, ncf = (subscripted("P", k) for k in ("FN", "FP", "TN", "NCF"))
     ax.set_ylabel("Eq. 1 makespan (s)")
     ax.set_ylim(0, None)
     ax.legend(loc="upper left", frameon=False)
     ax.text(
         0.98,
         0.04,
-        "denominator printed: 1 − P_FN − P_FP − P_TN\nderived: 1 − P_FN − P_FP − P_TN − P_NCF",
+        f"denominator\nprinted: 1 − {fn} − {fp} − {tn}\nderived: 1 − {fn} − {fp} − {tn} − {ncf}",
         transform=ax.transAxes,
         ha="right",
         va="bottom",
-        fontsize=style.small_font,
+        fontsize=SUBSCRIPT_TEXT_PT,
     )
     bx.set_ylabel("printed error (%)")
-    bx.set_xlabel("P_NCF (unclassified failures per attempt)")
+    bx.set_xlabel(f"{ncf} (unclassified failures per attempt)", fontsize=SUBSCRIPT_TEXT_PT)
     bx.set_xlim(0, float(x.max()))
     return save_figure(fig, out_stem, style)
 

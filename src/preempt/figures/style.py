@@ -50,6 +50,16 @@ PRINT_WIDTHS = {"single": SINGLE_COLUMN_IN, "double": DOUBLE_COLUMN_IN}
 MIN_FONT_PT = 7.0
 #: The tallest a figure may print (in): a page's text block less room for the caption.
 MAX_HEIGHT_IN = 9.0
+#: Text with a subscript is set at this size: mathtext draws subscripts at 70 %, so they
+#: print at MIN_FONT_PT.
+SUBSCRIPT_TEXT_PT = MIN_FONT_PT / 0.7
+
+
+def subscripted(symbol: str, index: str) -> str:
+    """`symbol` with `index` as a real subscript (mathtext): 'P', 'NCF' -> P with NCF below;
+    set the text at SUBSCRIPT_TEXT_PT so the subscript prints at MIN_FONT_PT."""
+    return rf"${symbol}_{{\mathrm{{{index}}}}}$"
+
 
 #: Okabe & Ito (2008), the colour-blind-safe qualitative palette.
 OKABE_ITO = {
