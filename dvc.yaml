@@ -38,11 +38,13 @@ stages:
       - src/preempt/config.py
       - src/preempt/errors.py
       - src/preempt/io.py
+      - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/_defaults.py
+      - src/preempt/stages/arguments.py
       - src/preempt/stages/preprocess.py
       - src/preempt/data/__init__.py
       - src/preempt/data/contact.py
