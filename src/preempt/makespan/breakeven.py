@@ -20,6 +20,12 @@ derived model an undecided attempt costs what a positive one does (it runs to it
 with the catch and false-abort rates held the saving is the same all along this axis: the
 undecided share matters only through the room it leaves those two rates (their ranges).
 
+Degenerate inputs are said, not computed through: a saving within rounding of 0 (times
+far below the step, say) counts as 0, so rounding noise gives no break-even values and an
+axis along which nothing changes says so; an axis the other rates leave no room (catch
+rate 1 leaves no failure undecided) says it cannot move; a false-abort rate of 1 (every
+success aborted, so preemption never finishes) is refused.
+
 `saving_grid` evaluates the same saving over arrays (broadcast), for the region figure.
 
 Example:
@@ -55,6 +61,8 @@ AXES: dict[str, str] = {
 #: Grid points per axis before the sign changes are refined (fine enough that two roots
 #: closer than 1/400 of the range are the only ones that could be missed).
 SCAN_POINTS = 401
+#: A saving within this share of the reactive makespan is rounding, counted as 0.
+ROUNDING = 64 * float(np.finfo(np.float64).eps)
 
 Array = npt.NDArray[np.float64]
 
@@ -71,6 +79,12 @@ class TaskPoint:
     def __post_init__(self) -> None:
         for name in ("mts_s", "mtf_s", "mtn_s"):
             check_time(name, getattr(self, name))
+        if self.rates.false_abort_rate >= 1.0:
+            raise MakespanInputError(
+                "a false-abort rate of 1 aborts every success, so preemption never finishes "
+                "the task (its makespan is infinite) and has no break-even; give a false-abort "
+                "rate below 1"
+            )
 
     def undecided_per_unit(self) -> tuple[float, float]:
         """(u_S, u_F) per unit of the undecided axis: the user's shares over their overall
@@ -201,6 +215,7 @@ class AxisResult:
     saving_now_s: float
     break_even: list[float]
     pays_on: list[tuple[float, float]]
+    flat: bool = False  # the saving is within rounding of 0 all along the axis
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -215,6 +230,17 @@ class AxisResult:
 
     def verdict(self) -> str:
         """Where preemption pays along this axis, in words."""
+        if self.low == self.high:
+            pays = "pays" if self.saving_now_s > 0 else "does not pay"
+            return (
+                f"{self.axis} cannot move from {self.low:.4g}: the other rates held leave it no "
+                f"room; there preemption {pays} ({self.saving_now_s:+.4g} s)"
+            )
+        if self.flat:
+            return (
+                f"{self.axis} makes no difference: the saving is within rounding of 0 over "
+                f"[{self.low:.4g}, {self.high:.4g}] (times far below the step?)"
+            )
         if not self.pays_on:
             return f"never pays for {self.axis} in [{self.low:.4g}, {self.high:.4g}]"
         parts = []
@@ -237,28 +263,49 @@ def axis_break_even(
     """Scan `axis` over its range, refine each sign change of the saving (module doc)."""
     lo, hi = point.axis_range(axis)
     x = np.linspace(lo, hi, SCAN_POINTS)
-    y = saving_grid(**point.arrays(axis, x), step_s=step_s)
+    y = _snapped(point, axis, x, step_s)
 
     def saving(v: float) -> float:
         return float(saving_grid(**point.arrays(axis, v), step_s=step_s))
 
-    roots: list[float] = []
-    finite = np.flatnonzero(np.isfinite(y[:-1]) & np.isfinite(y[1:]))
-    for i in finite:
-        if y[i] == 0.0:
-            roots.append(float(x[i]))
-        elif y[i] * y[i + 1] < 0:
-            roots.append(float(brentq(saving, x[i], x[i + 1], xtol=1e-12)))
+    roots = _sign_changes(x, y, saving)
+    now = point.value(axis)
     return AxisResult(
         axis=axis,
         meaning=point.meaning(axis),
-        value=point.value(axis),
+        value=now,
         low=float(lo),
         high=float(hi),
-        saving_now_s=saving(point.value(axis)),
+        saving_now_s=float(_snapped(point, axis, np.array([now]), step_s)[0]),
         break_even=roots,
         pays_on=_positive_runs(x, y, roots),
+        flat=bool(np.isfinite(y).any() and (y[np.isfinite(y)] == 0.0).all()),
     )
+
+
+def _snapped(point: TaskPoint, axis: str, x: Array, step_s: float) -> Array:
+    """The saving along `axis` at `x`, 0 where it is within rounding of 0 (`ROUNDING`)."""
+    kw = point.arrays(axis, x)
+    y = saving_grid(**kw, step_s=step_s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.abs(formulas.reactive_array(kw["p_success"], kw["mts_s"], kw["mtf_s"], step_s))
+    return np.where(np.abs(y) <= ROUNDING * scale, 0.0, y)
+
+
+def _sign_changes(x: Array, y: Array, saving: Any) -> list[float]:
+    """Where the snapped saving `y` changes sign: refined by Brent's method between two
+    neighbouring points, the middle of a run of zeros between opposite signs; never
+    across a point where the saving is undefined."""
+    roots: list[float] = []
+    nonzero = np.flatnonzero(np.isfinite(y) & (y != 0.0))
+    for i, j in pairwise(nonzero):
+        if y[i] * y[j] > 0 or not np.isfinite(y[i : j + 1]).all():
+            continue
+        if j == i + 1:
+            roots.append(float(brentq(saving, x[i], x[j], xtol=1e-12)))
+        else:
+            roots.append(float((x[i + 1] + x[j - 1]) / 2))
+    return roots
 
 
 def _positive_runs(x: Array, y: Array, roots: list[float]) -> list[tuple[float, float]]:
