@@ -43,6 +43,11 @@ def test_training_curves_legend_is_under_the_panels(drawn: list[Figure], tmp_pat
     assert len(labels) == len(set(labels)) == 5  # the epoch line once for both panels
 
 
+def test_training_curves_give_every_series_its_own_swatch() -> None:
+    looks = [(colour, ls) for *_, colour, ls in training_curves.SERIES]
+    assert len(set(looks)) == len(looks)
+
+
 def test_adoption_log_attempt_axis_and_clipped_interval_said(
     drawn: list[Figure], tmp_path: Path
 ) -> None:
@@ -70,3 +75,9 @@ def test_adoption_log_attempt_axis_and_clipped_interval_said(
     assert bottom.get_ylim() == adoption.SAVING_LIMITS_S
     labels = [t.get_text() for t in bottom.get_legend().get_texts()]
     assert any(s.startswith("expected saving (") and s.endswith(f"after {n})") for s in labels)
+    # the first drawn attempt and the last are labelled ticks; the prior is stated
+    first = int(np.flatnonzero(np.isfinite(top.lines[0].get_ydata()))[0]) + 1
+    ticks = [int(t) for t in bottom.get_xticks()]
+    assert ticks[0] == first and ticks[-1] == n
+    assert fig.get_supxlabel().startswith("prior: uniform Dirichlet (1 per outcome)")
+    assert f"drawn from attempt {first}," in fig.get_supxlabel()

@@ -22,12 +22,17 @@ from matplotlib.ticker import ScalarFormatter
 
 from preempt import config
 from preempt.figures.style import FigureInputError, Style, save_figure
-from preempt.makespan.decision import online_decisions
+from preempt.makespan.decision import DEFAULT_PRIOR_ALPHA, online_decisions
 
 REQUIRED = ("attempt_id", "success", "code", "duration_s", "decision_time_s", "source", "set")
 POS, NEG, NONE = 1, -1, 0  # the detect stage's decision codes (preempt.detect.rule)
 #: recommend preemption once P(faster) exceeds this (the `decide` command's default)
 LEVEL = 0.95
+#: the priors of `online_decisions` at its defaults, in words (printed on the figure)
+PRIOR_WORDS = (
+    f"prior: uniform Dirichlet ({DEFAULT_PRIOR_ALPHA:g} per outcome) on the six "
+    "outcomes,\nflat on each mean time's rate"
+)
 
 
 def outcome_sequence(
@@ -141,11 +146,17 @@ def make(
             va="bottom",
         )
     bottom.set_ylabel("saved by preemption\n(s per episode)")
-    bottom.set_xlabel("reactive attempts observed (held-out, in time order)")
+    bottom.set_xlabel("held-out reactive attempts seen, in time order")
     bottom.set_xscale("log")
+    first = int(n[np.flatnonzero(np.isfinite(online.p_preemption_faster))[0]])
+    bottom.set_xticks(sorted({first, *(t for t in (10, 100) if first < t < n[-1]), int(n[-1])}))
     bottom.xaxis.set_major_formatter(ScalarFormatter())
     bottom.legend(frameon=False, loc="upper right")
     top.set_title("Adopting preemption online (our detector)", loc="left")
+    fig.supxlabel(
+        f"{PRIOR_WORDS}; drawn from attempt {first},\nthe first with every mean time observed",
+        fontsize=style.small_font, color="#333333", x=0.0, ha="left",
+    )  # fmt: skip
     return save_figure(fig, out_stem, style)
 
 

@@ -31,11 +31,12 @@ from preempt.figures.style import OKABE_ITO, FigureInputError, Style, require_in
 
 __all__ = ["SERIES", "draw", "make", "per_epoch"]
 
-#: (tsv under plots/metrics, label, panel, colour, line style)
+#: (tsv under plots/metrics, label, panel, colour, line style); one legend holds both
+#: panels, so no two series share a colour and a line style
 SERIES = (
     ("train/window_ce", "training loss", "loss", OKABE_ITO["black"], "-"),
     ("val/loss", "validation loss", "loss", OKABE_ITO["sky_blue"], "-"),
-    ("val/window_auc", "validation AUC, per window", "auc", OKABE_ITO["sky_blue"], "-"),
+    ("val/window_auc", "validation AUC, per window", "auc", OKABE_ITO["vermillion"], "-"),
     ("val/attempt_auc", "validation AUC, per attempt", "auc", OKABE_ITO["black"], "--"),
 )
 
