@@ -295,6 +295,7 @@ stages:
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json
       --decisions metrics/detect_decisions.csv
       --operating-point metrics/detect_operating_point.json --no-progress
+      --headline metrics/detect_headline.json
     deps:
       - ${dataset.store}
       - models
@@ -342,6 +343,9 @@ stages:
       - metrics/detect_operating_point.json:
           cache: false
       - metrics/detect.json:
+          cache: false
+    metrics:
+      - metrics/detect_headline.json:
           cache: false
 
   # The model zoo (issue 5, "Better than the paper"): each rival trained with its budget

@@ -1,7 +1,9 @@
-"""Metrics a person can read: one DVC metrics file, the headline, one terminal row wide.
+"""Metrics a person can read: the DVC metrics files are the headlines, a handful of keys.
 
-Every other metrics JSON is declared as an output, so `dvc metrics show` and `dvc exp
-show` list the paper's headline numbers and not thousands of columns.
+The paper's headline (stage report) and the headlines of the stages a targeted experiment
+ends at (detect, makespan: tests/test_headline_metrics.py); every other metrics JSON is
+declared as an output, so `dvc metrics show` and `dvc exp show` list the headline numbers
+and not thousands of columns.
 """
 
 from __future__ import annotations
@@ -34,14 +36,20 @@ def _declared(kind: str) -> list[str]:
     return found
 
 
-def test_the_headline_is_the_only_metrics_file() -> None:
-    assert _declared("metrics") == ["paper_figures/headline.json"]
+def test_the_headlines_are_the_only_metrics_files() -> None:
+    assert sorted(_declared("metrics")) == [
+        "metrics/detect_headline.json",
+        "metrics/makespan_headline.json",
+        "paper_figures/headline.json",
+    ]
     outs = _declared("outs")
     for path in ("paper_figures/metrics.json", "metrics/train.json", "metrics/detect.json"):
         assert path in outs  # still tracked, as outputs
 
 
-def test_metrics_show_fits_in_a_terminal() -> None:
+def test_metrics_show_is_one_row_per_headline() -> None:
+    """The header and one row per headline file, each short key one column: wider than one
+    terminal row (`dvc exp show --only-changed` is the narrow view of an experiment)."""
     dvc = Path(sys.executable).with_name("dvc")
     shown = subprocess.run(
         [str(dvc), "metrics", "show"],
@@ -51,6 +59,6 @@ def test_metrics_show_fits_in_a_terminal() -> None:
         check=True,
         timeout=120,
     ).stdout.splitlines()
-    assert len(shown) == 2, shown  # the header and the headline's row
-    assert max(len(line) for line in shown) <= 120, shown
-    assert set(shown[0].split()[1:]) == set(HEADLINE)
+    assert len(shown) == 1 + 3, shown
+    assert max(len(line) for line in shown) <= 200, shown
+    assert set(HEADLINE) <= set(shown[0].split()[1:])

@@ -427,6 +427,7 @@ def test_detect_exits_with_one_line(
     argv = ["detect", "--store", str(store_dir), "--model", str(evil_pt), "--params", str(PARAMS)]
     argv += ["--out", str(out), "--decisions", str(tmp_path / "decisions.csv")]
     argv += ["--experiment-stats", str(tmp_path / "none.json")]
+    argv += ["--headline", str(tmp_path / "headline.json")]
     rc, message = run_cli(argv, caplog)
     assert rc == 2
     one_line(message, str(evil_pt), "model.net.hidden")

@@ -53,6 +53,7 @@ def test_stage_end_to_end(
     argv = ["detect", "--store", str(store_dir), "--model", str(exported), "--out", str(out)]
     argv += ["--decisions", str(decisions), "--params", str(params_file)]
     argv += ["--experiment-stats", str(stats), "--no-progress"]
+    argv += ["--headline", str(tmp_path / "headline.json")]
     op_path = tmp_path / "op.json"
     assert main([*argv, "--operating-point", str(op_path)]) == 0
 
@@ -90,6 +91,12 @@ def test_stage_end_to_end(
     assert "eq1_authors_detector_s" in rows
 
     # the operating point the makespan stage reads: MTN and the conditional rates
+    # the headline DVC lists: Eq. 1 and its error, as in the metrics
+    assert json.loads((tmp_path / "headline.json").read_text()) == {
+        "detect_eq1_s": eq1["derived_step1_s"],
+        "detect_err_pct": eq1["error_pct"],
+    }
+
     op = json.loads(op_path.read_text())
     assert op == metrics["operating_point"] and op["mtn_s"] == pytest.approx(held["mtn_s"])
     c = held["counts"]
@@ -112,11 +119,14 @@ def test_stage_without_model_reconstructs_the_authors_detector(
     argv = ["detect", "--store", str(store_dir), "--out", str(out)]
     argv += ["--decisions", str(tmp_path / "d.csv"), "--params", str(project_root / "params.yaml")]
     argv += ["--experiment-stats", str(tmp_path / "none.json"), "--no-progress"]
+    argv += ["--headline", str(tmp_path / "headline.json")]
     assert main(argv) == 0
     metrics = json.loads(out.read_text())
     ids = [r.id for r in _rows(metrics)]
     assert ids == ["authors_detector_mtn_s", "authors_first_output_after_contact_s"]
     assert "held_out" not in metrics
+    headline = json.loads((tmp_path / "headline.json").read_text())
+    assert headline == {"detect_eq1_s": None, "detect_err_pct": None}  # no model, no Eq. 1
     # the lag is measured on the store: first live output minus contact index
     authors = metrics["authors_detector"]
     attempts = synthetic_store.attempts

@@ -7,14 +7,15 @@ recorded detector on the preemptive one (`preempt.analysis.detect`); Eq. 1 from 
 confusion matrix against the measured preemptive makespan (`--experiment-stats`), the
 counterfactual replay, the bounds and the bootstrap intervals. Writes the metrics
 (`--out`), the per-attempt decisions (`--decisions`, CSV) and, with
-`--operating-point`, the predictor's operating point that `preempt makespan` reads.
+`--operating-point`, the predictor's operating point that `preempt makespan` reads, and
+the headline (`--headline`: Eq. 1 and its error, the numbers `dvc exp show` lists).
 Without --model only the authors' detector is reconstructed. The report stage turns
 the metrics into rows (`preempt.report.detect`).
 
 Example:
   preempt detect --store data/store --model models/model.pt --params params.yaml \\
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json \\
-      --decisions metrics/detect_decisions.csv
+      --decisions metrics/detect_decisions.csv --headline metrics/detect_headline.json
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from __future__ import annotations
 import argparse
 import logging
 from pathlib import Path
+from typing import Any
 
 from preempt import config, io, outpaths
 from preempt.analysis.detect import evaluate
@@ -41,6 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
             "Eq. 1's error is not computed",
             "--out": "metrics JSON to write",
             "--decisions": "per-attempt decisions table (CSV) to write",
+            "--headline": "DVC metrics JSON to write: Eq. 1 (derived, unit step) from our "
+            "confusion matrix and its error against the measured preemptive makespan",
         },
     )
     parser.add_argument(
@@ -55,12 +59,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+def headline(metrics: dict[str, Any]) -> dict[str, float | None]:
+    """The stage's DVC metrics: Eq. 1 (derived, unit step) from our confusion matrix and its
+    error against the measured preemptive makespan (null without --model), under keys no
+    other metrics file has, so `dvc exp show` names them without their file's path."""
+    eq1 = metrics.get("eq1", {})
+    return {"detect_eq1_s": eq1.get("derived_step1_s"), "detect_err_pct": eq1.get("error_pct")}
+
+
 def run(args: argparse.Namespace) -> int:
     outpaths.check(
         {
             "--out": args.out,
             "--decisions": args.decisions,
             "--operating-point": args.operating_point,
+            "--headline": args.headline,
         },
         inputs=[args.store, args.params, args.model, args.experiment_stats],
     )
@@ -79,6 +92,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.no_progress,
     )
     io.write_json(args.out, json_safe(metrics))
+    io.write_json(args.headline, json_safe(headline(metrics)))
     with io.atomic_path(args.decisions) as tmp:
         decisions.to_csv(tmp, index=False)
     if args.operating_point is not None:
@@ -89,5 +103,5 @@ def run(args: argparse.Namespace) -> int:
                 "and failures in the held-out experiment)"
             )
         io.write_json(args.operating_point, op)
-    log.info("wrote %s, %s", args.out, args.decisions)
+    log.info("wrote %s, %s, %s", args.out, args.decisions, args.headline)
     return 0
