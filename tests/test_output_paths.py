@@ -438,24 +438,53 @@ def stalled_server() -> Iterator[str]:
         thread.join()
 
 
-def test_sigterm_mid_download_leaves_no_temporary(
-    tmp_path: Path, dataset: SyntheticDataset, stalled_server: str
-) -> None:
-    params = _fetch_params(tmp_path, dataset, dataset.manifest, archive_url=stalled_server)
+def _signalled_mid_download(
+    tmp_path: Path, dataset: SyntheticDataset, server: str, signum: int
+) -> tuple[int, Path, Path]:
+    """Start `preempt fetch` from `server`, send `signum` once its download has bytes on
+    disk; its exit status, its output's folder and its params."""
+    params = _fetch_params(tmp_path, dataset, dataset.manifest, archive_url=server)
     work = tmp_path / "work"
     work.mkdir()
     env = {k: v for k, v in os.environ.items() if k != "PREEMPT_DATA_MIRROR"}
     env |= {"NO_PROXY": "127.0.0.1", "no_proxy": "127.0.0.1"}
     argv = [sys.executable, "-m", "preempt.cli", "fetch", "--params", str(params)]
-    child = subprocess.Popen([*argv, "--out", str(work / "raw")], env=env, cwd=tmp_path)
+    child = subprocess.Popen([*argv, "--out", str(work / "raw")], env=env)
     try:
         deadline = time.monotonic() + 120
         while not any(p.stat().st_size for p in work.glob(".raw.*.tmp/.download-*")):
             assert child.poll() is None and time.monotonic() < deadline, "no download began"
             time.sleep(0.05)
-        child.send_signal(signal.SIGTERM)
-        assert child.wait(60) == 128 + signal.SIGTERM
+        child.send_signal(signum)
+        return child.wait(60), work, params
     finally:
         child.kill()
         child.wait()
+
+
+def test_sigterm_mid_download_leaves_no_temporary(
+    tmp_path: Path, dataset: SyntheticDataset, stalled_server: str
+) -> None:
+    status, work, _ = _signalled_mid_download(tmp_path, dataset, stalled_server, signal.SIGTERM)
+    assert status == 128 + signal.SIGTERM
     assert list(work.iterdir()) == []
+
+
+def test_a_killed_download_is_removed_by_the_next_fetch(
+    tmp_path: Path,
+    dataset: SyntheticDataset,
+    stalled_server: str,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """SIGKILL runs no handler: the download is left inside the output's temporary, which
+    names its dead writer, so the next fetch of that output removes it (it used to lie
+    beside the output as a `.download-*` that nothing removed)."""
+    status, work, params = _signalled_mid_download(
+        tmp_path, dataset, stalled_server, signal.SIGKILL
+    )
+    assert status == -signal.SIGKILL
+    (left,) = work.iterdir()
+    assert left.name.startswith(".raw.") and left.name.endswith(".tmp")
+    monkeypatch.setenv("PREEMPT_DATA_MIRROR", str(dataset.mirror))
+    assert main(["fetch", "--params", str(params), "--out", str(work / "raw")]) == 0
+    assert [p.name for p in work.iterdir()] == ["raw"]
