@@ -164,6 +164,15 @@ def test_force_replaces_only_a_folder_of_the_commands_own_files(tmp_path: Path) 
         outpaths.check(dirs={"--out": out}, writes=writes)  # io's rule, unchanged
 
 
+def test_a_symlink_loop_is_one_line(tmp_path: Path) -> None:
+    loop = tmp_path / "loop"
+    loop.symlink_to(loop)
+    with pytest.raises(OutputError, match=r"--out .*cannot be resolved"):
+        outpaths.check({"--out": loop / "x.json"})
+    with pytest.raises(OutputError, match=r"input .*cannot be resolved"):
+        outpaths.check({"--out": tmp_path / "x.json"}, inputs=[loop / "in.csv"])
+
+
 @pytest.mark.parametrize("path", ["/", ".", "..", "a/.."])
 def test_an_output_names_a_file(path: str) -> None:
     with pytest.raises(OutputError, match="names no file"):
