@@ -152,3 +152,35 @@ def test_labels_lie_on_or_beside_their_edge() -> None:
     assert graph.label_position(pos, (50.0, 8.0), (20.0, 10.0)) == (50.0, 8.0)  # beside
     x, y = graph.label_position(pos, (50.0, 40.0), (20.0, 10.0))  # far: onto the edge
     assert y == pytest.approx(0.0) and x == pytest.approx(50.0, abs=3.0)
+
+
+def test_dashes_stretch_to_end_on_a_whole_dash() -> None:
+    pattern = chains.DASHES[mc.EdgeKind.SUCCESS]
+    for length in (20.0, 37.0, 100.0):
+        fitted = graph.fitted_dashes(pattern, length, 1.5)
+        period = sum(fitted) * 1.5
+        whole = (length + fitted[-1] * 1.5) / period
+        assert whole == pytest.approx(round(whole))  # the line ends with a dash's end
+        assert 0.6 < fitted[0] / pattern[0] < 1.6  # stretched, not redrawn
+
+
+def test_the_legend_line_ends_on_a_dash_of_every_pattern() -> None:
+    """No stub of a cut dash at the legend line's end (a long dash cut short read as the
+    dot-dash of the negative path)."""
+    for kind in (mc.EdgeKind.SUCCESS, mc.EdgeKind.FAILURE, mc.EdgeKind.NEGATIVE):
+        at, on = 0.0, True
+        pattern = [d * 1.5 for d in chains.DASHES[kind]]
+        k = 0
+        while at + pattern[k % len(pattern)] < chains.LEGEND_HANDLE_PT:
+            at, on, k = at + pattern[k % len(pattern)], not on, k + 1
+        cut = chains.LEGEND_HANDLE_PT - at  # how much of the last segment is drawn
+        assert not on or cut < 0.3 or cut > 0.95 * pattern[k % len(pattern)], kind
+
+
+def test_run_is_a_tall_bar_in_the_preemptive_chains_only() -> None:
+    for policy, view in (("preemptive", "mdp"), ("preemptive", "mjp"), ("reactive", "mdp")):
+        spec = chains.spec_for(policy)
+        dot = chains.chain_dot(spec, view, {}, Style(), chains.alternative_for(policy, view))
+        run = next(line for line in dot.splitlines() if line.strip().startswith('"Run" ['))
+        assert ("shape=rect" in run) == (policy == "preemptive"), (policy, view)
+    assert "decision 00" not in chains.note_for("fig2a_mdp_reactive", {"p_S": 0.5, "p_F": 0.5})

@@ -89,6 +89,12 @@ FIGURES: dict[str, tuple[str, View, float]] = {
 }
 #: the printed size of every text in the chain figures (pt), labels and states alike
 FONT_PT = 8.0
+#: legend line length (pt): at lw 1.5 two long dashes exactly, and the short-dash and
+#: dot-dash patterns also end on a dash, so no stub reads as another path's pattern
+LEGEND_HANDLE_PT = 21.75
+#: Run's height in the preemptive chains, as a share of the states' summed heights (the
+#: MJP's states stand further apart: their stay loops and labels lie between them)
+RUN_BAR_SHARE = {"mdp": 0.9, "mjp": 1.5}
 #: the faint alpha of a choice the policy does not take
 NOT_TAKEN_ALPHA = 0.4
 
@@ -234,14 +240,22 @@ def chain_dot(
         f"  graph [rankdir={rankdir}, nodesep={nodesep:g}, ranksep=0.22, margin=0];",
         "  node [fixedsize=true, margin=0];",
     ]
+    sizes = {s.name: graph.text_size(_node_label(spec, s.name, view), FONT_PT) for s in spec.states}
     for s in spec.states:
         text = _node_label(spec, s.name, view)
-        w, h = graph.text_size(text, FONT_PT)
+        w, h = sizes[s.name]
         shape = "doublecircle" if s.absorbing else ("box" if s.name in choices else "ellipse")
         grow = 1.0 if shape == "box" else 1.35
         width, height = (w * grow + 8) / 72, (h * grow + 6) / 72
         if shape == "doublecircle":
             width = height = max(width, height)
+        if s.name == "Run" and rankdir == "LR":
+            # a tall bar beside the outcome column: the ten edges in and out of Run meet
+            # it at ten heights instead of in one bundle
+            shape, height = (
+                "rect",
+                RUN_BAR_SHARE[view] * sum(hh * 1.35 + 6 for _, hh in sizes.values()) / 72,
+            )
         lines.append(
             f"  {graph.quote(s.name)} [text={graph.quote(text)}, shape={shape}, "
             f'width={width:.3f}, height={height:.3f}, label=""];'
@@ -285,7 +299,7 @@ def draw_chain(
     canvas = graph.Canvas.make(style, bb, width_in, below_pt=below)
     ax = canvas.ax
     objects = lay.get("objects", [])
-    choice_shapes = {"box": "rounded"}
+    choice_shapes = {"box": "rounded", "rect": "box"}
     for obj in objects:
         shape = choice_shapes.get(obj.get("shape", ""), obj.get("shape", "ellipse"))
         text = obj["text"].replace("\\n", "\n")
@@ -324,7 +338,7 @@ def draw_chain(
         bbox_to_anchor=(0.0, canvas.below_frac),
         frameon=False,
         fontsize=FONT_PT,
-        handlelength=3.2,
+        handlelength=LEGEND_HANDLE_PT / FONT_PT,
         ncol=ncol,
         borderaxespad=0.2,
         columnspacing=1.2,
@@ -374,7 +388,7 @@ def note_for(name: str, values: Mapping[str, float]) -> str:
         return (
             f"Data: P(S) = {values['p_S']:.3f}, P(F) = {values['p_F']:.3f}. The paper\n"
             f"prints them swapped: P(S) = {paper.printed('reactive_p_success'):.3f}, "
-            f"P(F) = {paper.printed('reactive_p_fail'):.3f}\n(decision 0021)."
+            f"P(F) = {paper.printed('reactive_p_fail'):.3f}."
         )
     if policy == "preemptive" and view == "mdp":
         return (

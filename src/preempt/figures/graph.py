@@ -200,6 +200,21 @@ def draw_node(
     )
 
 
+def path_length(path: MplPath) -> float:
+    """The length of a drawn path (in its own units, points here), by fine sampling."""
+    v = path.interpolated(24).vertices
+    return float(np.hypot(*np.diff(v, axis=0).T).sum())
+
+
+def fitted_dashes(dashes: tuple[float, ...], length: float, lw: float) -> tuple[float, ...]:
+    """`dashes` stretched (by at most half a period) so that a line `length` long ends
+    on a whole dash: a cut-off stub at the arrowhead reads as another edge's pattern."""
+    period, gap = sum(dashes) * lw, dashes[-1] * lw
+    whole = max(1, round((length + gap) / period))  # n whole periods, less the last gap
+    scale = length / (whole * period - gap)
+    return tuple(d * scale for d in dashes)
+
+
 def draw_edge(
     ax: Any,
     pos: str,
@@ -214,9 +229,10 @@ def draw_edge(
     `dashes` is set."""
     pts, tip = spline(pos)
     codes = [MplPath.MOVETO] + [MplPath.CURVE4] * (len(pts) - 1)
-    patch = PathPatch(MplPath(pts, codes), fill=False, color=color, lw=lw, alpha=alpha)
+    path = MplPath(pts, codes)
+    patch = PathPatch(path, fill=False, color=color, lw=lw, alpha=alpha)
     if dashes:
-        patch.set_linestyle((0, dashes))
+        patch.set_linestyle((0, fitted_dashes(dashes, path_length(path), lw)))
     ax.add_patch(patch)
     if tip is not None:
         d = tip - pts[-1]
