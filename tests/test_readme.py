@@ -5,8 +5,8 @@ repository, no DVC cache: a newcomer's clone), laid out as the project is here, 
 `../shared/datasets` beside it where the dataset mirror is, and a `.venv` whose `bin`
 and `share` are this environment's. Reading the results and using it on your own task
 take seconds; the cheap experiment trains (CI size, minutes), so it is `slow`. After it,
-`dvc exp show` must show a changed number beside the committed one, and its undo must
-leave `git status` empty.
+`dvc exp show --only-changed` must show detect's Eq. 1 (`detect_eq1_s`) of the new
+detector beside the committed one, and its undo must leave `git status` empty.
 """
 
 from __future__ import annotations
@@ -31,6 +31,8 @@ PATHS = {
     "own_task": "## 3. Use it on your own task",
 }
 MAX_LINES = 120
+#: the DVC metrics file of stage detect, where the cheap experiment ends
+DETECT_HEADLINE = "metrics/detect_headline.json"
 
 
 def block(heading: str) -> list[str]:
@@ -149,9 +151,14 @@ def test_the_cheap_experiment_shows_its_number_and_undoes(tmp_path: Path, mirror
             baseline, exps = _metrics(json.loads(shown.stdout))
             changed = [k for k, v in exps[name].items() if baseline.get(k) != v]
             assert changed, f"{name}: no metric differs from the baseline {baseline}"
+    # detect's own headline: Eq. 1 at the new detector's operating point, beside the
+    # committed one (absent from a baseline whose detect predates the file), 5 digits
+    eq1 = f"{DETECT_HEADLINE}:detect_eq1_s"
+    assert eq1 in changed, (changed, baseline)
     only_changed = out["dvc exp show --only-changed"]
-    assert name in only_changed
-    assert any(key.split(":")[1] in only_changed for key in changed), only_changed
+    assert name in only_changed and "detect_eq1_s" in only_changed, only_changed
+    assert f"{exps[name][eq1]:.5g}" in only_changed, only_changed
+    assert "detect_eq1_s" in out[f"dvc exp diff HEAD {name}"]
     assert out["git status --short"] == ""  # the undo left nothing behind
     shown = bash(repo, "\n".join([*prelude, "dvc exp show --json"]))
     assert name not in _metrics(json.loads(shown.stdout))[1]
