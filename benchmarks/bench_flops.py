@@ -13,9 +13,11 @@ no validation, logging or checkpointing is in it. FLOPs are counted from the arc
 dense layer a dilated one), training = 3 x forward (backward: gradients of inputs and of
 weights), 2 FLOPs per multiply-accumulate. `train_epoch_gflop`: those FLOPs for the
 whole epoch (its number of steps from `TrainSteps` at the paper's config);
-`train_epoch_compute_s`: the epoch's steps at the measured step time. Data as in
-`bench_models` (data/store, else random attempts of the real size). `--tiny`: 20 random
-attempts, 2 steps, 128 x 128 squares.
+`train_epoch_compute_s`: the epoch's steps at the measured step time.
+`train_epoch_flops_1_thread_vs_matmul_peak`: the same on one torch thread (as `make test`
+and `train.threads=1` run), STEPS_ONE_THREAD steps, against the one-thread matmul. Data
+as in `bench_models` (data/store, else random attempts of the real size). `--tiny`: 20
+random attempts, segments of 1,024 samples, 2 steps (1 on one thread), 128 x 128 squares.
 """
 
 from __future__ import annotations
@@ -36,6 +38,7 @@ from preempt.training.fit import build_model
 
 log = logging.getLogger(__name__)
 STEPS = 16
+STEPS_ONE_THREAD = 3
 ROUNDS = 3
 MATMUL_N = 2048
 
@@ -116,22 +119,36 @@ def _sgd(params: dict[str, Any]) -> dict[str, float]:
     return {"lr": float(opt["lr"]), "momentum": float(opt["momentum"])}
 
 
+def _rates(
+    params: dict[str, Any], steps: TrainSteps, count: int, rounds: int, n: int
+) -> tuple[float, float]:
+    """(best step seconds, best matmul GFLOP/s), timed in turn so load disturbs both alike."""
+    step_s, peak = float("inf"), 0.0
+    for _ in range(rounds):
+        peak = max(peak, matmul_gflops(n))
+        step_s = min(step_s, _step_seconds(params, steps, count))
+    return step_s, peak
+
+
 def run(tiny: bool = False) -> list[dict[str, Any]]:
-    params = config.compose([])  # the paper's configuration
+    # the paper's configuration (tiny: segments of 1,024 samples)
+    params = config.compose(sized(tiny, [], ["train.segment=1024"]))
     steps = _train_steps(params, tiny)
     segment = int(steps[0]["x"].shape[-1])
     model = build_model(params)
     step_gflop = 3 * 2 * stream_macs(model, segment) / 1e9
     deterministic = torch.are_deterministic_algorithms_enabled()
+    threads = torch.get_num_threads()
     torch.use_deterministic_algorithms(bool(params["train"]["deterministic"]))
+    n = sized(tiny, MATMUL_N, 128)
     try:
-        step_s, peak = float("inf"), 0.0
-        for _ in range(sized(tiny, ROUNDS, 1)):  # in turn: load disturbs both alike
-            peak = max(peak, matmul_gflops(sized(tiny, MATMUL_N, 128)))
-            step_s = min(step_s, _step_seconds(params, steps, sized(tiny, STEPS, 2)))
+        step_s, peak = _rates(params, steps, sized(tiny, STEPS, 2), sized(tiny, ROUNDS, 1), n)
+        torch.set_num_threads(1)
+        one_s, one_peak = _rates(params, steps, sized(tiny, STEPS_ONE_THREAD, 1), 1, n)
     finally:
         torch.use_deterministic_algorithms(deterministic)
-    achieved = step_gflop / step_s
+        torch.set_num_threads(threads)
+    achieved, one = step_gflop / step_s, step_gflop / one_s
     log.info(
         "%d steps per epoch of %d samples, %.3f GFLOP each (fwd+bwd), %.1f ms per step: "
         "%.2f GFLOP/s against a matmul peak of %.1f GFLOP/s on %d threads",
@@ -141,10 +158,14 @@ def run(tiny: bool = False) -> list[dict[str, Any]]:
         step_s * 1e3,
         achieved,
         peak,
-        torch.get_num_threads(),
+        threads,
     )
+    log.info("one thread: %.1f ms per step, %.2f GFLOP/s (matmul %.1f)", one_s * 1e3, one, one_peak)
     return [
         entry("train_epoch_flops_vs_matmul_peak", achieved, "GFLOP/s", peak, achieved / peak),
+        entry(
+            "train_epoch_flops_1_thread_vs_matmul_peak", one, "GFLOP/s", one_peak, one / one_peak
+        ),
         entry("train_epoch_gflop", step_gflop * len(steps), "GFLOP"),
         entry("train_epoch_compute_s", step_s * len(steps), "s"),
     ]
