@@ -376,6 +376,7 @@ def test_the_metrics_stages_keep_inputs_and_outputs_apart(tmp_path: Path, refuse
     stats.write_text("{}\n")
     one = tmp_path / "one.json"
     common = ["--store", str(store), "--params", str(PARAMS), "--experiment-stats", str(stats)]
+    common += ["--headline", str(tmp_path / "headline.json")]
     refused(["detect", *common, "--out", str(one), "--decisions", str(one)], one)
     refused(["detect", *common, "--out", str(stats), "--decisions", str(one)], stats)
     refused(
