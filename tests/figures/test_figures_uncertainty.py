@@ -161,3 +161,18 @@ def test_fig6_points_sit_at_the_experiment_and_a_cramped_note_names_its_side() -
     note = bx.texts[0]
     assert note.get_text().startswith(" left of the dotted line:")  # too little room left
     assert note.get_horizontalalignment() == "left"
+
+
+def test_fig2d_bars_stay_inside_bimodal_data_and_dots_print() -> None:
+    from preempt.figures import timing_confusion
+
+    style = Style()
+    _, ax = style.figure()
+    bimodal = np.r_[np.full(30, 38.0), np.full(28, 70.0)]  # the preemptive MTF's shape
+    samples = {t: np.array([]) for t in timing_confusion.TIMES}
+    samples["mtf_s"] = bimodal
+    timing_confusion._times(ax, "held_out", samples, style)
+    bar = next(line for line in ax.lines if len(line.get_xdata()) == 2)
+    lo, hi = bar.get_xdata()
+    assert bimodal.min() <= lo <= hi <= bimodal.max()  # mean ± SD would reach 86 s
+    assert ax.collections[0].get_sizes()[0] >= 6  # dots large enough to print

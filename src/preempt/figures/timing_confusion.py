@@ -9,13 +9,12 @@ title, never filled in.
 
 Below each matrix, every mean time from the attempts it averages (`decisions` =
 metrics/detect_decisions.csv: our rows on the reactive set, the authors' on the
-preemptive one): each attempt a dot, the mean with ± 1 SD, and "mean ± SD (n)" written
-beside it; the means must equal detect.json's (else the inputs are stale). MTS: the
-successes' durations; MTF: the failures' durations (preemptive: only failures that ran
-to their end, FP and NCF: a preempted one is cut at its MTN); MTN / MTP: the times of
-the Neg / Pos decisions. Colours as in the chains (MTS green, MTF red, MTN orange, MTP
-grey).
-"""
+preemptive one): each attempt a dot, the mean on the middle half of the attempts (25th
+to 75th percentile), and "mean ± SD (n)" written beside it; the means must equal
+detect.json's (else the inputs are stale). MTS: the successes' durations; MTF: the
+failures' durations (preemptive: only failures that ran to their end, FP and NCF: a
+preempted one is cut at its MTN); MTN / MTP: the times of the Neg / Pos decisions.
+Colours as in the chains (MTS green, MTF red, MTN orange, MTP grey)."""
 
 from __future__ import annotations
 
@@ -156,7 +155,8 @@ def _matrix(ax: Any, name: str, counts: Mapping[str, int], style: Style) -> None
 
 
 def _times(ax: Any, name: str, samples: Mapping[str, np.ndarray], style: Style) -> None:
-    """Each attempt's time as a dot, the mean ± SD; the numbers in the tick labels."""
+    """Each attempt's time as a dot, the mean (◆) on the middle half of the attempts (bar);
+    mean ± SD and n in the tick labels (the paper's numbers)."""
     colour = {
         "mts_s": style.edges["success"],
         "mtf_s": style.edges["failure"],
@@ -167,11 +167,11 @@ def _times(ax: Any, name: str, samples: Mapping[str, np.ndarray], style: Style) 
     shown = [t for t in TIMES if samples[t].size]
     for y, key in enumerate(shown):
         x = samples[key]
-        ax.scatter(
-            x, y + rng.uniform(-0.22, 0.22, x.size), s=2, color=colour[key], alpha=0.35, lw=0
-        )
-        mean, sd = float(np.mean(x)), float(np.std(x))
-        ax.errorbar(mean, y, xerr=sd, fmt="D", ms=4, color="black", capsize=2, lw=1, zorder=3)
+        ax.scatter(x, y + rng.uniform(-0.25, 0.25, x.size), s=7, color=colour[key], alpha=0.6, lw=0)
+        # the middle half of the attempts, not ± SD: an SD whisker runs past bimodal data
+        q1, q3 = np.quantile(x, [0.25, 0.75])
+        ax.plot([q1, q3], [y, y], color="black", lw=1.6, solid_capstyle="butt", zorder=3)
+        ax.plot(float(np.mean(x)), y, "D", ms=4.5, color="black", mec="white", mew=0.6, zorder=4)
     labels = [TIME_LABELS[t] for t in shown]
     if name == "authors_detector" and "mtf_s" in shown:
         labels[shown.index("mtf_s")] = AUTHORS_MTF
@@ -206,7 +206,10 @@ def make(
     for bx in axes[1]:
         bx.set_xlim(0, top * 1.03)  # one time scale for every set
     missing = [SETS[s] for s in SETS if s not in sets]
-    title = "Confusion matrices and mean time to X (each attempt a dot; mean ± SD, n attempts)"
+    title = (
+        "Confusion matrices and mean time to X: each attempt a dot, ◆ the mean, the bar the "
+        "middle half\nof the attempts (25–75 %); mean ± SD and n attempts in the labels"
+    )
     if missing:
         title += "\n(not yet available: " + "; ".join(m.replace("\n", " ") for m in missing) + ")"
     fig.suptitle(title, x=0.01, ha="left", fontsize=style.large_font)
