@@ -33,6 +33,7 @@ from benchmarks.bench_models import training_store
 from benchmarks.common import entry, sized
 from preempt import config
 from preempt.models.fcn import DilatedFCN
+from preempt.models.registry import build_optimizer
 from preempt.training.data import TrainSteps, attempt_set, split
 from preempt.training.fit import build_model
 
@@ -95,7 +96,7 @@ def _step_seconds(params: dict[str, Any], steps: TrainSteps, count: int) -> floa
     warm-up step), the way `WindowLitModule.training_step` computes its loss."""
     torch.manual_seed(int(params["seed"]))
     model = build_model(params)
-    opt = torch.optim.SGD(model.parameters(), **_sgd(params))
+    opt = build_optimizer(params["model"]["optimizer"])(model.parameters())
     batch_size = int(params["train"]["batch_size"])
 
     def one(i: int) -> None:
@@ -111,12 +112,6 @@ def _step_seconds(params: dict[str, Any], steps: TrainSteps, count: int) -> floa
     for i in range(count):
         one(i)
     return (time.perf_counter() - t0) / count
-
-
-def _sgd(params: dict[str, Any]) -> dict[str, float]:
-    """The paper's SGD settings (conf/model/paper_fcn.yaml)."""
-    opt = params["model"]["optimizer"]
-    return {"lr": float(opt["lr"]), "momentum": float(opt["momentum"])}
 
 
 def _rates(
