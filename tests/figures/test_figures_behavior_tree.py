@@ -31,3 +31,19 @@ def test_dot_marks_the_expression_nodes_with_their_expression(
     assert "Repeat until success,\\nat most 6 times" in dot  # plain words, from the node
     readable_png(out["png"])
     assert Image.open(out["png"]).size[0] / style.dpi <= DOUBLE_COLUMN_IN + 0.02
+
+
+def test_legend_swatches_have_the_shape_of_their_kind() -> None:
+    from matplotlib.patches import Ellipse
+
+    nodes = behavior_tree.tree_nodes("preemptive")
+    fig = behavior_tree.draw_tree(nodes, behavior_tree.tree_dot(nodes), Style())
+    legend = fig.legends[0]
+    shapes = {
+        text.get_text(): type(patch).__name__
+        for text, patch in zip(legend.get_texts(), legend.get_patches(), strict=True)
+    }
+    for kind, look in behavior_tree.KINDS.items():
+        if look.meaning in shapes:
+            drawn_as_ellipse = shapes[look.meaning] == Ellipse.__name__
+            assert drawn_as_ellipse == (look.shape == "ellipse"), kind

@@ -20,7 +20,8 @@ from pathlib import Path
 from typing import Any
 
 from matplotlib.colors import to_hex, to_rgb
-from matplotlib.patches import Patch
+from matplotlib.legend_handler import HandlerPatch
+from matplotlib.patches import Ellipse, FancyBboxPatch, Patch
 
 from preempt.bt.render import NodeKind, TreeNode, tree_nodes
 from preempt.figures import graph
@@ -160,6 +161,7 @@ def draw_tree(nodes: list[TreeNode], dot_text: str, style: Style) -> Any:
     ]
     canvas.fig.legend(
         handles=handles,
+        handler_map={h: _swatch(KINDS[k].shape) for h, k in zip(handles, kinds, strict=True)},
         loc="upper left",
         bbox_to_anchor=(0.0, canvas.below_frac),
         ncol=3,
@@ -170,6 +172,18 @@ def draw_tree(nodes: list[TreeNode], dot_text: str, style: Style) -> Any:
         borderaxespad=0.2,
     )
     return canvas.fig
+
+
+def _swatch(shape: str) -> HandlerPatch:
+    """A legend swatch of the node's own shape (an ellipse for the kinds drawn as one)."""
+
+    def patch(*, xdescent: float, ydescent: float, width: float, height: float, **_: Any) -> Any:
+        if shape == "ellipse":
+            return Ellipse((width / 2 - xdescent, height / 2 - ydescent), width, height)
+        rounding = "round,pad=0,rounding_size=2" if shape == "rounded" else "square,pad=0"
+        return FancyBboxPatch((-xdescent, -ydescent), width, height, boxstyle=rounding)
+
+    return HandlerPatch(patch_func=patch)
 
 
 def make(out_stem: str | Path, style: Style, policy: str = "preemptive") -> dict[str, Path]:
