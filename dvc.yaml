@@ -307,8 +307,10 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
+      - src/preempt/stages/_inputs.py
       - src/preempt/stages/detect.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/bounds.py
@@ -320,6 +322,7 @@ stages:
       - src/preempt/data/episodes.py
       - src/preempt/data/store.py
       - src/preempt/detect/__init__.py
+      - src/preempt/detect/bounded.py
       - src/preempt/detect/confusion.py
       - src/preempt/detect/offline.py
       - src/preempt/detect/recorded.py
@@ -1054,6 +1057,8 @@ stages:
       - src/preempt/bt/tree.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -1063,6 +1068,7 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
       - src/preempt/sim/attempt.py
@@ -1074,6 +1080,7 @@ stages:
       - src/preempt/sim/states.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - sim
@@ -1092,6 +1099,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
@@ -1109,9 +1118,11 @@ stages:
       - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1130,6 +1141,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
@@ -1147,9 +1160,11 @@ stages:
       - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1192,9 +1207,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - stats.time_source
@@ -1214,7 +1231,10 @@ stages:
       - metrics/detect.json
       - metrics/detect_decisions.csv
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/detect/__init__.py
       - src/preempt/detect/rule.py
       - src/preempt/errors.py
@@ -1225,9 +1245,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1244,6 +1266,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
@@ -1261,9 +1285,11 @@ stages:
       - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1282,6 +1308,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/chains.py
@@ -1299,9 +1327,11 @@ stages:
       - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1339,6 +1369,7 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/sim/__init__.py
       - src/preempt/sim/attempt.py
@@ -1350,6 +1381,7 @@ stages:
       - src/preempt/sim/states.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - sim
@@ -1364,7 +1396,10 @@ stages:
     cmd: preempt figure fig4b_network --out paper_figures/fig4b_network --params params.yaml
     deps:
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/network.py
@@ -1376,9 +1411,11 @@ stages:
       - src/preempt/models/fcn.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - model
@@ -1404,6 +1441,8 @@ stages:
       - src/preempt/bt/tree.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/behavior_tree.py
@@ -1413,9 +1452,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1468,9 +1509,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - detect
@@ -1525,9 +1568,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - detect
@@ -1582,9 +1627,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - detect
@@ -1616,9 +1663,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - data.detector.decision_threshold
@@ -1650,9 +1699,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - stats.time_source
@@ -1673,6 +1724,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -1689,9 +1742,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1708,7 +1763,10 @@ stages:
       - metrics/train_live/plots/metrics
       - metrics/train.json
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -1717,9 +1775,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - train.monitor
@@ -1739,9 +1799,11 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/experiment_stats.py
+      - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/ablation.py
@@ -1751,9 +1813,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
       - src/preempt/vocabulary.py
     params:
       - figures
@@ -1775,9 +1839,11 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/experiment_stats.py
+      - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -1787,9 +1853,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
       - src/preempt/vocabulary.py
     params:
       - figures
@@ -1816,9 +1884,11 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/experiment_stats.py
+      - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/calibration.py
@@ -1828,9 +1898,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
       - src/preempt/vocabulary.py
     params:
       - figures
@@ -1846,7 +1918,10 @@ stages:
     deps:
       - metrics/detect.json
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/model_vs_experiment.py
@@ -1855,9 +1930,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1872,7 +1949,10 @@ stages:
     deps:
       - metrics/makespan_sweep.csv
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/erratum.py
@@ -1881,9 +1961,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
     outs:
@@ -1937,9 +2019,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - detect
@@ -1961,6 +2045,8 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/adoption.py
@@ -1974,9 +2060,11 @@ stages:
       - src/preempt/numfmt.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - seed
@@ -1994,7 +2082,10 @@ stages:
       - metrics/sim/calibration.json
       - metrics/sim/calibration.csv
       - src/preempt/__init__.py
+      - src/preempt/columns.py
       - src/preempt/config.py
+      - src/preempt/data/__init__.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -2004,9 +2095,11 @@ stages:
       - src/preempt/outpaths.py
       - src/preempt/paper.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - sim.lateral_sd
@@ -2028,9 +2121,11 @@ stages:
       - src/preempt/__init__.py
       - src/preempt/analysis/__init__.py
       - src/preempt/analysis/experiment_stats.py
+      - src/preempt/columns.py
       - src/preempt/config.py
       - src/preempt/data/__init__.py
       - src/preempt/data/episodes.py
+      - src/preempt/data/store.py
       - src/preempt/errors.py
       - src/preempt/figures/__init__.py
       - src/preempt/figures/registry.py
@@ -2040,9 +2135,11 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
+      - src/preempt/readers.py
       - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/figure.py
+      - src/preempt/tables.py
     params:
       - figures
       - detect.threshold

@@ -87,16 +87,30 @@ def _check_size(path: Path, size: int, limit: int, what: str) -> None:
 
 
 @contextlib.contextmanager
-def open_regular(path: Path | str, what: str, limit: int) -> Iterator[BinaryIO]:
-    """`path` opened for binary reading, refused unless a regular file of <= `limit` bytes."""
-    path = Path(path)
+def _os_errors(path: Path, what: str) -> Iterator[None]:
+    """An `OSError` of the block as the one-line `InputFileError` naming `path`."""
     try:
-        _check_regular(path, os.stat(path).st_mode, what)
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
+        yield
     except FileNotFoundError:
         raise InputFileError(f"{path}: no such file; give the path of {what}") from None
     except OSError as err:
         raise InputFileError(f"{path}: cannot read {what}: {err.strerror}") from err
+
+
+def require_regular(path: Path | str, what: str) -> None:
+    """Refuse `path` unless it is a regular file (checked with `os.stat`, nothing opened):
+    for a file another library will open, such as a Parquet table."""
+    with _os_errors(Path(path), what):
+        _check_regular(Path(path), os.stat(path).st_mode, what)
+
+
+@contextlib.contextmanager
+def open_regular(path: Path | str, what: str, limit: int) -> Iterator[BinaryIO]:
+    """`path` opened for binary reading, refused unless a regular file of <= `limit` bytes."""
+    path = Path(path)
+    require_regular(path, what)
+    with _os_errors(path, what):
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_NOCTTY", 0))
     try:
         info = os.fstat(fd)
         _check_regular(path, info.st_mode, what)
@@ -111,11 +125,8 @@ def open_regular(path: Path | str, what: str, limit: int) -> Iterator[BinaryIO]:
 
 def read_bytes(path: Path | str, what: str, limit: int = MAX_DOCUMENT_BYTES) -> bytes:
     """The bytes of a regular file of at most `limit` bytes (a file growing past it: refused)."""
-    with open_regular(path, what, limit) as handle:
-        try:
-            data = handle.read(limit + 1)
-        except OSError as err:
-            raise InputFileError(f"{path}: cannot read {what}: {err.strerror}") from err
+    with open_regular(path, what, limit) as handle, _os_errors(Path(path), what):
+        data = handle.read(limit + 1)
     _check_size(Path(path), len(data), limit, what)
     return data
 

@@ -27,10 +27,11 @@ from typing import Any
 
 from preempt import config, io, outpaths
 from preempt.analysis.detect import evaluate
-from preempt.analysis.measured import json_safe, measured_makespans, measured_preemptive, read_stats
-from preempt.data.store import Store
-from preempt.detect.scorer import load_scorer
+from preempt.analysis.measured import json_safe, measured_makespans, measured_preemptive
+from preempt.detect.bounded import ScoringError
+from preempt.errors import UserError
 from preempt.stages import add_paths
+from preempt.stages._inputs import load_model, load_stats, load_store
 
 log = logging.getLogger(__name__)
 
@@ -78,19 +79,26 @@ def run(args: argparse.Namespace) -> int:
         inputs=[args.store, args.params, args.model, args.experiment_stats],
     )
     params = config.load_params(args.params)
-    store = Store.load(args.store)
-    scorer = load_scorer(args.model) if args.model is not None else None
+    store = load_store(args.store)
+    scorer = load_model(args.model, params) if args.model is not None else None
     if scorer is None:
         log.warning("no --model: only the authors' recorded detector is reconstructed")
-    stats = read_stats(args.experiment_stats)
-    metrics, decisions = evaluate(
-        params,
-        store,
-        scorer,
-        measured_preemptive(stats, str(args.experiment_stats)),
-        measured_makespans(stats),
-        progress=not args.no_progress,
-    )
+    stats = load_stats(args.experiment_stats)
+    try:
+        measured = measured_preemptive(stats, str(args.experiment_stats))
+    except ValueError as err:  # the file lacks the key: not experiment_stats' metrics
+        raise UserError(f"--experiment-stats {err}") from None
+    try:
+        metrics, decisions = evaluate(
+            params,
+            store,
+            scorer,
+            measured,
+            measured_makespans(stats),
+            progress=not args.no_progress,
+        )
+    except ScoringError as err:
+        raise UserError(f"--model {args.model}: {err}") from None
     io.write_json(args.out, json_safe(metrics))
     io.write_json(args.headline, json_safe(headline(metrics)))
     with io.atomic_path(args.decisions) as tmp:

@@ -21,7 +21,8 @@ import importlib
 import logging
 from pathlib import Path
 
-from preempt import config, outpaths
+from preempt import config, outpaths, readers, tables
+from preempt.data.store import StoreError
 from preempt.figures.registry import FIGURES, Figure
 from preempt.figures.style import FigureInputError, Style
 
@@ -72,12 +73,32 @@ def checked_inputs(name: str, figure: Figure, pairs: list[str]) -> dict[str, Pat
                 f"preempt figure {name}: --input {key}={path}: no such file or folder "
                 "(run the stage that writes it)"
             )
+        try:
+            check_input(path, f"the figure's input {key}")
+        except readers.InputFileError as err:
+            raise FigureInputError(f"preempt figure {name}: --input {key}: {err}") from None
         inputs[key] = path
     missing = [k for k in figure.inputs if k not in inputs]
     if missing:
         needed = " ".join(f"--input {k}={figure.inputs[k]}" for k in missing)
         raise FigureInputError(f"preempt figure {name}: needs {needed}")
     return inputs
+
+
+def check_input(path: Path, what: str) -> None:
+    """Read `path` as its figure will, bounded (`preempt.readers`, `preempt.tables`), so a
+    bad file is one line naming its key before drawing starts: a folder holds only regular
+    files and folders; JSON is strict and shallow, CSV/TSV parse, any other file is regular."""
+    if path.is_dir():
+        for entry in path.iterdir():
+            if not entry.is_dir():
+                readers.require_regular(entry, what)
+    elif path.suffix == ".json":
+        readers.load_json(path, what)
+    elif path.suffix in (".csv", ".tsv"):
+        tables.table(path, what, sep="\t" if path.suffix == ".tsv" else ",")
+    else:
+        readers.require_regular(path, what)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,6 +115,11 @@ def run(args: argparse.Namespace) -> int:
         inputs=[args.params, *inputs.values()],
     )
     module = importlib.import_module(figure.module_name)
-    written = module.draw(args.name, inputs, args.out, style, params)
+    try:
+        written = module.draw(args.name, inputs, args.out, style, params)
+    except StoreError as err:  # a --input folder that is not a store (not a UserError)
+        raise FigureInputError(
+            f"preempt figure {args.name}: {readers.cut(str(err), 300)}"
+        ) from None
     log.info("%s: %s", args.name, ", ".join(str(p) for p in written.values()))
     return 0
