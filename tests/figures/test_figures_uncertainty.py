@@ -176,3 +176,18 @@ def test_fig2d_bars_stay_inside_bimodal_data_and_dots_print() -> None:
     lo, hi = bar.get_xdata()
     assert bimodal.min() <= lo <= hi <= bimodal.max()  # mean ± SD would reach 86 s
     assert ax.collections[0].get_sizes()[0] >= 6  # dots large enough to print
+
+
+def test_trajectory_shares_name_every_segment_and_sets_in_words() -> None:
+    from preempt.figures import trajectories
+
+    style = Style()
+    _, ax = style.figure()
+    kinds = ["immediate"] * 60 + ["monotone"] * 37 + ["fluctuating"] * 3
+    attempts = [trajectories.Attempt.__new__(trajectories.Attempt) for _ in kinds]
+    for a, kind in zip(attempts, kinds, strict=True):
+        object.__setattr__(a, "kind", kind)
+    trajectories._shares(ax, {"recorded": attempts}, {"recorded": "recorded"})
+    texts = [t.get_text() for t in ax.texts]
+    assert "3 (3%)" in texts  # a narrow segment's count stands under it
+    assert not [v for v in trajectories.SHORT.values() if v.endswith((", R", ", P"))]

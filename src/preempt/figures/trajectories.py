@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from matplotlib.lines import Line2D
 from matplotlib.patches import Patch
 
 from preempt import config
@@ -43,7 +44,13 @@ from preempt.data.store import Store
 from preempt.detect.rule import NEG
 from preempt.figures.exemplars import median_row
 from preempt.figures.our_traces import detector
-from preempt.figures.style import FigureInputError, Style, require_inputs, save_figure
+from preempt.figures.style import (
+    MIN_FONT_PT,
+    FigureInputError,
+    Style,
+    require_inputs,
+    save_figure,
+)
 
 #: (key, label, decisions source, decisions set / store experiment)
 SETS = (
@@ -58,8 +65,19 @@ KIND_COLOURS = {
     "undecided": "#FFFFFF",
     "no output": "#DDDDDD",
 }
-SHORT = {"ours_reactive": "ours, R", "ours_preemptive": "ours, P", "recorded": "recorded, P"}
+SHORT = {
+    "ours_reactive": "ours, reactive (held out)",
+    "ours_preemptive": "ours, preemptive attempts",
+    "recorded": "authors' recorded, preemptive",
+}
 LINE_STYLES = {"ours_reactive": "-", "ours_preemptive": "--", "recorded": "-"}
+#: the decision's marker per set: filled, hollow and larger, black; two decisions at
+#: the same time and probability stay two visible stars
+DECISION_LOOK = {
+    "ours_reactive": {"ms": 6, "mfc": None},
+    "ours_preemptive": {"ms": 10, "mfc": "none"},
+    "recorded": {"ms": 6, "mfc": None},
+}
 
 
 @dataclass(frozen=True)
@@ -166,6 +184,12 @@ def _shares(ax: Any, sets: Mapping[str, list[Attempt]], labels: Mapping[str, str
                     left + k / (2 * n), y, f"{k}\n{k / n:.0%}", ha="center", va="center",
                     color="white" if dark else "black", linespacing=0.9,
                 )  # fmt: skip
+            else:  # too narrow to hold its count: the count under the segment
+                ax.text(
+                    min(left + k / (2 * n), 0.985), y + 0.33, f"{k} ({k / n:.0%})",
+                    ha="center" if left + k / n < 0.95 else "right", va="top",
+                    fontsize=MIN_FONT_PT,
+                )  # fmt: skip
             left += k / n
     ax.set_yticks(range(len(sets)), [f"{labels[k]}, n = {len(v)}" for k, v in sets.items()])
     ax.set_ylim(len(sets) - 0.5, -0.5)
@@ -215,10 +239,12 @@ def make(
             ax.step(
                 a.time_s[:upto], a.probs[:upto, final], where="post", color=colours[key],
                 ls=LINE_STYLES[key], lw=1.0,
-                label=f"{SHORT[key]} {a.attempt_id}: {'Neg' if a.code == NEG else 'Pos'}",
+                label=f"attempt {a.attempt_id}: {'Neg' if a.code == NEG else 'Pos'}",
             )  # fmt: skip
             decided = a.probs[a.decision_index, final]
-            ax.plot(a.decision_time_s, decided, "*", color=colours[key], ms=6)
+            look = DECISION_LOOK[key]
+            ax.plot(a.decision_time_s, decided, "*", color=colours[key], ms=look["ms"],
+                    mfc=look["mfc"] or colours[key], mew=0.9, zorder=4)  # fmt: skip
         for value in sorted(set(thresholds.values())):
             ax.axhline(value, color="black", ls=":", lw=0.8)
         ax.set_title(kind, loc="left")
@@ -229,6 +255,15 @@ def make(
         else:
             ax.text(0.5, 0.5, f"no {kind} attempt", ha="center", transform=ax.transAxes)
     bottom[0].set_ylabel("P(the class decided)")
+    sets_key = [
+        Line2D([], [], color=colours[key], ls=LINE_STYLES[key], lw=1.0, marker="*",
+               ms=DECISION_LOOK[key]["ms"], mfc=DECISION_LOOK[key]["mfc"] or colours[key],
+               label=SHORT[key])
+        for key in sets
+    ]  # fmt: skip
+    fig.legend(handles=sets_key, loc="outside lower center", ncol=len(sets_key), frameon=False,
+               title="line and decision (★) per set; each panel names its attempts",
+               title_fontsize=style.small_font)  # fmt: skip
     rule = "Rule: " + ";\n".join(RULE_TEXT.split("; "))
     rule += (
         ".\nBelow: per kind and set, the attempt of median decision time, up to its decision (star)"
