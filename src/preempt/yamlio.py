@@ -37,6 +37,8 @@ from preempt import readers
 
 #: the largest document `load_file` reads (counts files and retry graphs are small)
 MAX_BYTES = 1024 * 1024
+#: the longest string a document may hold (a name, a key): messages quote values whole
+MAX_STRING_CHARS = 1000
 #: a key that merges another mapping in (`<<: *base`): its keys may be overridden
 _MERGE = "tag:yaml.org,2002:merge"
 
@@ -161,12 +163,30 @@ def _load_json(text: str, source: str) -> Any:
     return value
 
 
+def _short_strings(value: Any, source: str) -> Any:
+    """`value`, refused if any string in it (key or value) is over MAX_STRING_CHARS."""
+    stack = [value]
+    while stack:
+        item = stack.pop()
+        if isinstance(item, str) and len(item) > MAX_STRING_CHARS:
+            raise DocumentError(
+                f"{source}: a string of {len(item)} characters ({readers.quote(item)}); "
+                f"names and values have at most {MAX_STRING_CHARS}"
+            )
+        if isinstance(item, dict):
+            stack.extend(item.keys())
+            stack.extend(item.values())
+        elif isinstance(item, list):
+            stack.extend(item)
+    return value
+
+
 def load_text(text: str, source: str = "document") -> Any:
     """The document in `text` (JSON or YAML); `DocumentError` names `source` and the line."""
     try:
         if _looks_like_json(text):
             try:
-                return _load_json(text, source)
+                return _short_strings(_load_json(text, source), source)
             except json.JSONDecodeError as err:
                 if source.lower().endswith(".json"):
                     raise DocumentError(
@@ -178,7 +198,7 @@ def load_text(text: str, source: str = "document") -> Any:
             except ValueError as err:  # NaN, a repeated key, an integer beyond the digit limit
                 raise DocumentError(f"{source}: not readable: {err}") from None
         readers.check_yaml_events(text, source, Loader)
-        return yaml.load(text, Loader=Loader)  # noqa: S506 (Loader is a SafeLoader)
+        return _short_strings(yaml.load(text, Loader=Loader), source)  # noqa: S506 (SafeLoader)
     except yaml.YAMLError as err:
         raise DocumentError(f"{source}: {_one_line(err, text)}") from None
     except (ValueError, RecursionError) as err:

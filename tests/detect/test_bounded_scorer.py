@@ -74,7 +74,8 @@ def test_non_finite_outputs_are_refused() -> None:
 def test_a_9m_parameter_gru_scores_within_the_budget() -> None:
     """The red team's model (hidden 1000, 2 layers; 9 M parameters, registry-valid) on 40
     windows of 350 samples with a 96 MB budget (4 windows a call): the scoring adds less
-    than twice the budget to the process's peak, where one call of the 40 adds about 4."""
+    than twice the budget to the process's peak (one call of all 40 adds about four times
+    the budget: 80 windows in one call added 780 MB here)."""
     code = f"""
 import numpy as np
 from preempt.detect.bounded import BoundedScorer
