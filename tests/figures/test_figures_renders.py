@@ -50,10 +50,12 @@ def test_layout_says_rendering_and_tells_success_from_failure(
     fig = drawn[0]
     assert fig.get_size_inches()[0] == pytest.approx(DOUBLE_COLUMN_IN)
     assert "simulation renderings (not photographs)" in fig.get_suptitle()
-    titles = [ax.get_title(loc="left") for sub in fig.subfigs for ax in sub.axes]
-    tops = [t for t in titles if "from above" in t]
-    assert [t[0] for t in tops] == list("CDEF")  # a top view per state from contact on
-    assert "bearing seated" in tops[2] and "8.0 mm above its seat" in tops[3]
+    tops = [ax for sub in fig.subfigs for ax in sub.axes if "from above" in ax.get_title("left")]
+    letters = [ax.texts[0].get_text() for ax in tops]
+    assert letters == ["C′", "D′", "E′", "F′"]  # a lettered top view per state from contact on
+    titles = [ax.get_title(loc="left") for ax in tops]
+    assert "bearing seated" in titles[2] and "8.0 mm above its seat" in titles[3]
+    assert "(3.0 at contact)" in titles[3] and "at contact" not in titles[2]  # F's offset
     texts_d = [t.get_text() for t in fig.subfigs[0].axes[3].texts]
     assert "D" in texts_d and "twist ±15°" in texts_d
 

@@ -191,3 +191,32 @@ def test_trajectory_shares_name_every_segment_and_sets_in_words() -> None:
     texts = [t.get_text() for t in ax.texts]
     assert "3 (3%)" in texts  # a narrow segment's count stands under it
     assert not [v for v in trajectories.SHORT.values() if v.endswith((", R", ", P"))]
+
+
+class _FakeRenderer:
+    """What `on_white` uses of a mujoco.Renderer: an RGB render, then a segmentation one."""
+
+    def __init__(self) -> None:
+        self.segmenting = False
+
+    def render(self) -> np.ndarray:
+        if self.segmenting:
+            seg = np.zeros((2, 2, 2), dtype=np.int32)
+            seg[0, 0, 0] = -1  # no geom behind this pixel: the sky
+            return seg
+        return np.full((2, 2, 3), 40, dtype=np.uint8)
+
+    def enable_segmentation_rendering(self) -> None:
+        self.segmenting = True
+
+    def disable_segmentation_rendering(self) -> None:
+        self.segmenting = False
+
+
+def test_the_sky_is_painted_white_and_the_parts_kept() -> None:
+    from preempt.figures.sim_view import PAPER_WHITE, on_white
+
+    renderer = _FakeRenderer()
+    image = on_white(renderer)  # type: ignore[arg-type]
+    assert tuple(image[0, 0]) == PAPER_WHITE and tuple(image[1, 1]) == (40, 40, 40)
+    assert not renderer.segmenting  # left as it was found

@@ -35,7 +35,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, FancyArrowPatch
 
 from preempt import config
-from preempt.figures.sim_view import offscreen, project, top_camera
+from preempt.figures.sim_view import offscreen, on_white, project, top_camera
 from preempt.figures.style import OKABE_ITO, Style, save_figure
 from preempt.sim.config import SimConfig
 from preempt.sim.robot import SimRobot
@@ -56,7 +56,8 @@ PANELS = (
     (
         "F",
         "failed",
-        "failure: hole {failed_mm:g} mm off; still on\nthe plate after {iterations} twists",
+        "failure: hole {failed_mm:g} mm off; still on the\nplate after {iterations} twists, "
+        "not pulled further off",
     ),
 )
 #: the states with a top-down inset (from first contact on)
@@ -116,7 +117,7 @@ class _Camera:
     def snap(self, camera: str = "close") -> Snapshot:
         d, g = self.robot.data, self.cfg.geometry
         self.close.update_scene(d, camera=camera)
-        close = self.close.render().copy()
+        close = on_white(self.close)
         tcp = d.site("tcp").xpos.copy()
         rim = g.bearing_radius * 1.1
         arc = np.radians(np.linspace(-150.0, -30.0, 24))  # the front of the bearing
@@ -161,8 +162,27 @@ def capture(params: Mapping[str, Any]) -> dict[str, Snapshot]:
         camera.close_all()
 
 
-def _top_view(ax: Any, letter: str, shot: Snapshot, style: Style) -> None:
-    """A state's top view: both rims where they are, their centres, the offset, the height."""
+def _letter(ax: Any, letter: str, style: Style) -> None:
+    """A panel's letter, bold in a white box at its top left."""
+    ax.text(
+        0.02,
+        0.96,
+        letter,
+        transform=ax.transAxes,
+        fontsize=style.large_font + 1,
+        fontweight="bold",
+        va="top",
+        ha="left",
+        bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.85, "pad": 1.5},
+    )
+
+
+def _top_view(
+    ax: Any, letter: str, shot: Snapshot, style: Style, start_mm: float | None = None
+) -> None:
+    """A state's top view: both rims where they are, their centres, the offset, the height;
+    with `start_mm`, the offset at contact beside it (the failure: its twists did not pull
+    the bearing further off)."""
     ax.imshow(shot.top, interpolation="antialiased")
     ax.set_axis_off()
     for (centre, edge), colour, ls in (
@@ -172,9 +192,11 @@ def _top_view(ax: Any, letter: str, shot: Snapshot, style: Style) -> None:
         radius = float(np.hypot(*(edge - centre)))
         ax.add_patch(Circle(tuple(centre), radius, fill=False, ec=colour, lw=1.0, ls=ls))
         ax.plot(*centre, marker="+", color=colour, ms=5, mew=1.0)
+    _letter(ax, f"{letter}′", style)
     where = "seated" if shot.seated else f"{shot.height_mm:.1f} mm above its seat"
+    moved = "" if start_mm is None else f" ({start_mm:.1f} at contact)"
     ax.set_title(
-        f"{letter}, from above: {shot.offset_mm:.1f} mm off,\nbearing {where}",
+        f"from above: {shot.offset_mm:.1f} mm off{moved},\nbearing {where}",
         loc="left",
         fontsize=style.small_font,
     )
@@ -220,17 +242,7 @@ def layout(
         shot = shots[state]
         ax.imshow(shot.close[: int(CROP * shot.close.shape[0])], interpolation="antialiased")
         ax.set_axis_off()
-        ax.text(
-            0.02,
-            0.96,
-            letter,
-            transform=ax.transAxes,
-            fontsize=style.large_font + 1,
-            fontweight="bold",
-            va="top",
-            ha="left",
-            bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.85, "pad": 1.5},
-        )
+        _letter(ax, letter, style)
         ax.set_title(text, fontsize=style.small_font, loc="left")
         if state == "twist":
             _twist_arrow(ax, shot, twist_deg, style)
@@ -240,7 +252,8 @@ def layout(
     ]
     letters = dict((state, letter) for letter, state, _ in PANELS)
     for ax, state in zip(lower.subplots(1, len(INSET_STATES)), INSET_STATES, strict=True):
-        _top_view(ax, letters[state], shots[state], style)
+        start = 1000 * float(np.hypot(*FAILED_OFFSET_M)) if state == "failed" else None
+        _top_view(ax, letters[state], shots[state], style, start)
     lower.legend(handles=legend, loc="outside right center", frameon=False)
     fig.suptitle(
         "MuJoCo simulation renderings (not photographs) of the twist insertion",

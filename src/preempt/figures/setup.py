@@ -26,7 +26,7 @@ from preempt import config
 from preempt.bt.robot import Pose
 from preempt.figures.detector_traces import CHANNEL_COLOURS
 from preempt.figures.sequence import sim_config
-from preempt.figures.sim_view import offscreen, project
+from preempt.figures.sim_view import offscreen, on_white, project
 from preempt.figures.style import Style, save_figure
 from preempt.sim.attempt import wait
 from preempt.sim.robot import SimRobot
@@ -38,6 +38,8 @@ WIDTH, HEIGHT = 800, 960
 #: free camera: look-at (m), distance (m), azimuth and elevation (deg)
 CAMERA = {"lookat": (0.0, 0.0, 0.095), "distance": 0.46, "azimuth": -60.0, "elevation": -16.0}
 AXIS_LENGTH_M = 0.045
+#: where its axes are drawn, from the sensor (shares of the image width, height)
+TRIAD_SHIFT = (0.3, -0.1)
 #: F/T axes x, y, z: the channel colours of Fig. 5's force and torque traces
 AXIS_COLOURS = CHANNEL_COLOURS
 
@@ -59,7 +61,7 @@ def render_setup(params: Mapping[str, Any]) -> tuple[np.ndarray, dict[str, np.nd
         cam.azimuth = CAMERA["azimuth"]
         cam.elevation = CAMERA["elevation"]
         renderer.update_scene(robot.data, camera=cam)
-        image = renderer.render().copy()
+        image = on_white(renderer)
         gl_cams = list(renderer.scene.camera)
         d, g = robot.data, cfg.geometry
         ft = d.site("ft")
@@ -95,7 +97,8 @@ def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, styl
     arrow = {"arrowstyle": "->", "color": "black", "lw": 1.0}
     labels = {
         "ft": (
-            f"F/T sensor frame,\n{g.sensor_to_tip * 1000:g} mm above\nthe bearing's face",
+            f"F/T sensor, {g.sensor_to_tip * 1000:g} mm\nabove the bearing's face\n"
+            "(its axes drawn beside it)",
             (0.02, 0.16),
         ),
         "finger": ("gripper (fingers)", (0.70, 0.52)),
@@ -118,9 +121,12 @@ def annotate(image: np.ndarray, pixels: Mapping[str, np.ndarray], cfg: Any, styl
             va="center",
         )
         note.arrow_patch.set_path_effects([rim])
-    origin = pixels["ft"]
+    # the triad beside the housing, on the empty background, joined to the sensor by a
+    # dotted leader: drawn at the sensor itself, its z arrow ran down over the dark body
+    origin = pixels["ft"] + np.array(TRIAD_SHIFT) * (w, h)
+    ax.plot(*np.transpose([pixels["ft"], origin]), color="0.3", lw=0.8, ls=":")
     for k, axis in enumerate("xyz"):
-        tip = pixels[f"ft_{axis}"]
+        tip = pixels[f"ft_{axis}"] - pixels["ft"] + origin
         ax.annotate(
             "",
             xy=tuple(tip),

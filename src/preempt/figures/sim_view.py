@@ -18,7 +18,7 @@ import numpy as np
 
 from preempt.sim.render import RenderUnavailableError
 
-__all__ = ["offscreen", "project", "top_camera"]
+__all__ = ["PAPER_WHITE", "offscreen", "on_white", "project", "top_camera"]
 
 
 def offscreen(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer:
@@ -31,6 +31,23 @@ def offscreen(model: mujoco.MjModel, width: int, height: int) -> mujoco.Renderer
             f" {err}. Fix: MUJOCO_GL=egl (libEGL) or osmesa, set before MuJoCo is imported."
         ) from err
     return renderer
+
+
+#: the colour the empty sky is drawn in: a printed page's, not the scene's black
+PAPER_WHITE = (255, 255, 255)
+
+
+def on_white(renderer: mujoco.Renderer) -> np.ndarray:
+    """The last scene `renderer` was given, rendered with its empty background (no geom
+    behind the pixel: MuJoCo's black sky) painted white, so a print shows no black band."""
+    image = renderer.render().copy()
+    renderer.enable_segmentation_rendering()
+    try:
+        geom = renderer.render()[..., 0]
+    finally:
+        renderer.disable_segmentation_rendering()
+    image[geom < 0] = PAPER_WHITE
+    return image
 
 
 def top_camera(lookat: np.ndarray, distance: float) -> mujoco.MjvCamera:
