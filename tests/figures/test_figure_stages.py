@@ -165,3 +165,32 @@ def test_a_bad_model_file_is_one_line(tmp_path: Path, caplog: pytest.LogCaptureF
     rc, errors = _figure(args, caplog)
     assert rc == 2 and len(errors) == 1
     assert errors[0].startswith(f"fig5b_true_negative: {model}: not a weights-only torch")
+
+
+#: the figures drawn with panel letters, and their letters (the README must name each)
+LETTERED = {
+    "fig1_sequence": "ABCDEF",
+    "fig5abc_detector_traces": "ABC",
+    "fig6_sweep": "ABCDEFGH",
+    "fig_threshold": "ABC",
+    "fig_sim_closed_loop": "ABCD",
+}
+
+
+def _readme_sections() -> dict[str, str]:
+    text = (PROJECT_ROOT / "paper_figures" / "README.md").read_text()
+    per_figure = text[text.index("## Per figure") :].split("\n### ")[1:]
+    return {
+        name: "\n".join(part for part in per_figure if f"`{name}`" in part.splitlines()[0])
+        for name in FIGURES
+    }
+
+
+def test_every_figure_has_a_readme_section_that_names_its_panels() -> None:
+    sections = _readme_sections()
+    assert not [n for n, text in sections.items() if "*Shows*" not in text]
+    for name, letters in LETTERED.items():
+        unnamed = [
+            c for c in letters if not re.search(rf"(?<![\w'’]){c}(?=[,:′ ])", sections[name])
+        ]
+        assert not unnamed, f"paper_figures/README.md, {name}: panels {unnamed} not described"
