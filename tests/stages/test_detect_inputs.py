@@ -4,10 +4,13 @@ model of another window or with weights that are not finite, a malformed
 
 from __future__ import annotations
 
+import io
 import json
 import os
+import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 from builders import export_confident, params_file, synthetic_detect_store
@@ -105,3 +108,29 @@ def test_a_valid_stats_file_still_reads(store_dir: Path, tmp_path: Path) -> None
     stats = tmp_path / "stats.json"
     stats.write_text(json.dumps({"preemptive": {"makespan_mean_s": 50.0}}))
     assert _run(tmp_path, store_dir, "--experiment-stats", str(stats)) == 0
+
+
+def _huge_npz(path: Path) -> Path:
+    """An .npz whose one array's header declares 8 TB it does not hold."""
+    header = io.BytesIO()
+    np.lib.format.write_array_header_1_0(
+        header, {"descr": "<f8", "fortran_order": False, "shape": (10**12,)}
+    )
+    with zipfile.ZipFile(path, "w") as archive:
+        archive.writestr("weights.npy", header.getvalue() + b"\0" * 64)
+    return path
+
+
+@pytest.mark.parametrize("kind", ["huge npz", "fifo"])
+def test_a_hostile_model_file_is_one_line(
+    kind: str, store_dir: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
+) -> None:
+    if kind == "fifo":
+        path = tmp_path / "model.pt"
+        os.mkfifo(path)
+        named = "a FIFO (named pipe), not a regular file"
+    else:
+        path = _huge_npz(tmp_path / "model.npz")
+        named = "declares 8,000,000,000,000 bytes but holds"
+    assert _run(tmp_path, store_dir, "--model", str(path)) == 2
+    assert named in _one_error(caplog, tmp_path)

@@ -1,24 +1,30 @@
 """A stage's own inputs read as a user's files (issue 28): each problem one line.
 
 `load_store` refuses a store whose files are not regular files before Parquet opens them
-and turns `StoreError` (not a `UserError`) into one naming `--store`; `load_model` wraps
-the scorer in `preempt.detect.bounded.BoundedScorer` (memory bounded, outputs finite)
-and refuses a model whose window or channels differ from params; `load_stats` reads the
-experiment statistics through `preempt.readers` (regular, bounded, strict JSON).
+and turns `StoreError` (not a `UserError`) into one naming `--store`; `load_model`
+refuses a model file that is not a regular file or an `.npz` whose arrays declare more
+bytes than they hold (numpy allocates the declared shape before reading: a MemoryError),
+wraps the scorer in `preempt.detect.bounded.BoundedScorer` (memory bounded, outputs
+finite) and refuses a model whose window or channels differ from params; `load_stats`
+reads the experiment statistics through `preempt.readers` (regular, bounded, strict JSON).
 """
 
 from __future__ import annotations
 
+import math
 import os
+import zipfile
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from preempt import readers
 from preempt.analysis.measured import read_stats
 from preempt.columns import FT_COLUMNS
 from preempt.data.store import ATTEMPTS_FILE, META_FILE, SAMPLES_FILE, Store, StoreError
 from preempt.detect.bounded import BoundedScorer
-from preempt.detect.scorer import load_scorer
+from preempt.detect.scorer import ROCKET_FILE, load_scorer
 from preempt.errors import UserError
 
 #: what a store's files are, in messages
@@ -42,9 +48,49 @@ def load_store(path: Path) -> Store:
         ) from None
 
 
+def model_file(path: Path) -> Path:
+    """The file `load_scorer` reads for `path` (a folder: its model.pt, else model.npz)."""
+    if path.is_dir():
+        return path / "model.pt" if (path / "model.pt").is_file() else path / ROCKET_FILE
+    if not path.is_file() and path.suffix == ".pt" and (path.parent / ROCKET_FILE).is_file():
+        return path.parent / ROCKET_FILE
+    return path
+
+
+def check_npz(path: Path) -> None:
+    """Refuse an .npz holding an array whose header declares more bytes than it stores;
+    an archive numpy cannot read is left to the loader's own message."""
+    try:
+        with zipfile.ZipFile(path) as archive:
+            for info in archive.infolist():
+                with archive.open(info) as member:
+                    version = np.lib.format.read_magic(member)
+                    if version not in ((1, 0), (2, 0)):
+                        continue
+                    read = getattr(np.lib.format, f"read_array_header_{version[0]}_0")
+                    shape, _, dtype = read(member)
+                    declared = math.prod(shape) * dtype.itemsize
+                    if declared > info.file_size:
+                        raise UserError(
+                            f"--model {path}: array {readers.quote(info.filename)} declares "
+                            f"{declared:,} bytes but holds {info.file_size:,}; not a file "
+                            "`preempt train` writes"
+                        )
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return
+
+
 def load_model(path: Path, params: dict[str, Any]) -> BoundedScorer:
     """The scorer of the model file at `path`, bounded, refused where its window or
     channels are not those of params `data.window` and the F/T columns."""
+    target = model_file(path)
+    if target.exists():
+        try:
+            readers.require_regular(target, "a model file of `preempt train`")
+        except readers.InputFileError as err:
+            raise UserError(f"--model {err}") from None
+        if target.suffix == ".npz":
+            check_npz(target)
     scorer = BoundedScorer(load_scorer(path))
     window = int(params["data"]["window"])
     if scorer.window != window:
