@@ -27,7 +27,6 @@ Example:
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import textwrap
 from pathlib import Path
@@ -401,18 +400,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def read_json(path: Path, what: str) -> dict[str, Any]:
-    """A JSON object from `path`, with errors that name the file."""
+    """A JSON object from `path` through `preempt.readers` (a regular file, bounded, strict),
+    with errors that name the file."""
+    from preempt import readers  # beside the lazy imports of this module's other paths
+
     try:
-        raw = json.loads(Path(path).read_text())
-    except OSError as err:
-        raise MakespanInputError(f"{path}: cannot read {what}: {err}") from err
-    except json.JSONDecodeError as err:
-        raise MakespanInputError(
-            f"{path}: line {err.lineno}: not valid JSON ({err.msg}); regenerate {what}"
-        ) from err
-    if not isinstance(raw, dict):
-        raise MakespanInputError(f"{path}: {what} must be a JSON object")
-    return raw
+        return readers.load_json_object(path, what)
+    except readers.InputFileError as err:
+        raise MakespanInputError(f"{err}; regenerate {what}") from None
 
 
 def run_stage(

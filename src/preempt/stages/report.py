@@ -16,13 +16,14 @@ Example:
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 from pathlib import Path
+from types import ModuleType
 from typing import Any
 
 from preempt import config, io, outpaths
 from preempt.errors import UserError
+from preempt.readers import InputFileError, cut, load_json_object, quote
 from preempt.report import SECTIONS
 from preempt.report import rows as results
 
@@ -56,22 +57,59 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+def section_keys(section: ModuleType) -> tuple[str, ...]:
+    """The `--input` keys a report section reads (its module's `*KEY` constants)."""
+    return tuple(
+        getattr(section, name) for name in ("KEY", "SUMMARY_KEY", "COMPARISON_KEY")
+        if hasattr(section, name)
+    )  # fmt: skip
+
+
+#: every key some section reads; `crossfit_NAME` (a zoo model's cross-fit) besides
+KNOWN_KEYS = tuple(key for section in SECTIONS for key in section_keys(section))
+EXTRA_PREFIX = "crossfit_"
+
+
 def read_inputs(pairs: list[tuple[str, Path]]) -> dict[str, Any]:
-    """Parse every input file, by key; a missing or malformed one is a one-line error."""
+    """Parse every input file, by key; a missing, unknown, repeated or malformed one is a
+    one-line error (files through `preempt.readers`: regular, bounded, strict JSON)."""
     metrics: dict[str, Any] = {}
     for key, path in pairs:
         if key in metrics:
             raise UserError(f"report: --input {key} given twice")
+        if key not in KNOWN_KEYS and not key.startswith(EXTRA_PREFIX):
+            raise UserError(
+                f"report: --input {quote(key)}: no section reads it; the keys are "
+                f"{', '.join(KNOWN_KEYS)} and {EXTRA_PREFIX}NAME"
+            )
         try:
-            metrics[key] = json.loads(path.read_text())
-        except (OSError, ValueError) as err:
-            raise UserError(f"report: {path}: cannot read metrics ({err})") from err
+            metrics[key] = load_json_object(path, f"the metrics JSON of --input {key}")
+        except InputFileError as err:
+            raise UserError(f"report: --input {key}: cannot read metrics: {err}") from None
+    missing = [key for key in KNOWN_KEYS if key not in metrics]
+    if missing:
+        raise UserError(
+            f"report: {' '.join(f'--input {key}=PATH' for key in missing)} missing (each "
+            "section needs its stage's metrics; dvc.yaml's report stage names them)"
+        )
     return metrics
 
 
 def build(metrics: dict[str, Any], params: dict[str, Any]) -> list[results.Fragment]:
-    """Every section of `preempt.report`, in table order."""
-    return [section.fragment(metrics, params) for section in SECTIONS]
+    """Every section of `preempt.report`, in table order; a section that cannot read its
+    input (a file of another stage, a string where a number belongs) is one line."""
+    built = []
+    for section in SECTIONS:
+        try:
+            built.append(section.fragment(metrics, params))
+        except (KeyError, IndexError, TypeError, ValueError, AttributeError) as err:
+            given = ", ".join(f"--input {k}" for k in section_keys(section)) or "params"
+            raise UserError(
+                f"report: section {section.__name__.rsplit('.', 1)[-1]} cannot read {given} "
+                f"({type(err).__name__}: {cut(str(err), 80)}); is it the file its stage "
+                "writes, from this version?"
+            ) from err
+    return built
 
 
 def run(args: argparse.Namespace) -> int:
