@@ -988,8 +988,8 @@ stages:
       - src/preempt/io.py
       - src/preempt/outpaths.py
       - src/preempt/paths.py
-      - src/preempt/schema.py
       - src/preempt/readers.py
+      - src/preempt/schema.py
       - src/preempt/stages/__init__.py
       - src/preempt/stages/report.py
       - src/preempt/report
