@@ -23,6 +23,7 @@ random attempts, segments of 1,024 samples, 2 steps (1 on one thread), 128 x 128
 from __future__ import annotations
 
 import logging
+import os
 import time
 from typing import Any
 
@@ -156,8 +157,10 @@ def run(tiny: bool = False) -> list[dict[str, Any]]:
         threads,
     )
     log.info("one thread: %.1f ms per step, %.2f GFLOP/s (matmul %.1f)", one_s * 1e3, one, one_peak)
+    # two threads lose several-fold when other work holds a core: say how busy the box was
+    load = f"1-min load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores at the end"
     return [
-        entry("train_epoch_flops_vs_matmul_peak", achieved, "GFLOP/s", peak, achieved / peak),
+        entry("train_epoch_flops_vs_matmul_peak", achieved, "GFLOP/s", peak, achieved / peak, load),
         entry(
             "train_epoch_flops_1_thread_vs_matmul_peak", one, "GFLOP/s", one_peak, one / one_peak
         ),

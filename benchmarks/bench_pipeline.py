@@ -2,10 +2,10 @@
 
 What a user pays to learn that nothing needs to run. Measured in the project itself, only
 when `dvc status` says everything is up to date (otherwise `dvc repro` would run real
-stages, the full training among them). On a fresh clone without a filled DVC cache (no
-`dvc pull`, no `make repro` yet) every stage is stale: then only `dvc_status_s` (what
-learning that costs) is written, and its `note` says why `repro_noop_s` is missing. A
-busy project (another `dvc` command holds its lock) is an error, not a skip.
+stages, the full training among them). When a stage is stale (a fresh clone without a
+filled DVC cache, or code edited since the last run) only `dvc_status_s` (what learning
+that costs) is written, and its `note` says why `repro_noop_s` is missing. A busy
+project (another `dvc` command holds its lock) is an error, not a skip.
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ def measure(root: Path, repeat: int = 3) -> list[dict[str, Any]]:
     if stale:
         note = (
             f"repro_noop_s not measured: {len(stale)} stages not up to date (e.g. {stale[0]}); "
-            "a fresh clone without a filled DVC cache; `dvc pull` or `make repro` first"
+            "`dvc pull` (a fresh clone) or `make repro` first"
         )
         log.warning("bench_pipeline: %s", note)
         return [entry("dvc_status_s", status_s, "s", note=note)]
