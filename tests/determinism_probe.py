@@ -2,13 +2,14 @@
 
 Read-only analysis for the golden byte check (issue 24): for a project folder (a pipeline
 copy after `dvc repro`, or the main checkout), every file of every output in its
-dvc.lock is hashed, and each JSON/YAML/CSV/TSV output is searched for wall-clock or host
-fields. A field counts when its key (or a CSV column) names a clock or host (`wall`,
-`elapsed`, `timestamp`, `hostname`, ...) and holds a number; keys ending in `_s` are
-only listed as candidates, since most are physical durations of the data (`duration_s`,
-`mts_s`), not timings of the run. Any output is also searched for the project folder's
-absolute path (a pipeline copy's differs from main's) and PDFs for metadata dates.
-Comparing the hashes of two runs names the files that differ.
+dvc.lock is hashed, and each JSON/YAML/CSV/TSV/markdown output is searched for
+wall-clock or host fields. A field counts when its key (a CSV column, a markdown table's
+header cell) names a clock or host (`wall`, `elapsed`, `timestamp`, `hostname`, ...)
+and holds a number; keys ending in `_s` are only listed as candidates, since most are
+physical durations of the data (`duration_s`, `mts_s`), not timings of the run. Any
+output is also searched for the project folder's absolute path (a pipeline copy's
+differs from main's) and PDFs for metadata dates. Comparing the hashes of two runs
+names the files that differ.
 
     python tests/determinism_probe.py ROOT [--json OUT]   # report on ROOT's outputs
     python tests/determinism_probe.py --diff A.json B.json  # files whose bytes differ
@@ -19,6 +20,7 @@ from __future__ import annotations
 import argparse
 import csv
 import hashlib
+import itertools
 import json
 import re
 import sys
@@ -30,7 +32,7 @@ import yaml
 
 #: a key that names a clock reading, a run's duration or the machine
 CLOCK = re.compile(
-    r"(^|_)wall(_|$)|elapsed|runtime|timestamp|hostname|(^|_)host($|_)|(^|_)pid($|_)|"
+    r"(^|_)wall(_|$)|elapsed|timestamp|hostname|(^|_)host($|_)|(^|_)pid($|_)|"
     r"(^|_)(started|finished|created)(_|$)|(^|_)date($|_)|datetime|(^|_)cpu_s$",
     re.IGNORECASE,
 )
@@ -41,6 +43,9 @@ SEARCH_BYTES = 64 << 20
 #: a key in seconds: a run's timing or a duration of the data; listed for review
 SECONDS = re.compile(r"_s$")
 TEXT_SUFFIXES = {".json": "json", ".yaml": "yaml", ".yml": "yaml", ".csv": ",", ".tsv": "\t"}
+TEXT_SUFFIXES[".md"] = "markdown"
+#: a markdown table's separator row (the line under its header)
+SEPARATOR = re.compile(r"^\|\s*:?-{3,}")
 
 
 def lock_output_paths(root: Path) -> list[str]:
@@ -96,9 +101,21 @@ def fields(path: Path) -> list[str]:
         if kind in (",", "\t"):
             with path.open(newline="") as f:
                 return next(csv.reader(f, delimiter=kind), [])
+        if kind == "markdown":
+            return table_headers(path.read_text())
     except (ValueError, yaml.YAMLError, UnicodeDecodeError):
         return []
     return []
+
+
+def table_headers(text: str) -> list[str]:
+    """The header cells of every markdown table in `text`, each once."""
+    lines = text.splitlines()
+    cells: dict[str, None] = {}
+    for head, below in itertools.pairwise(lines):
+        if head.startswith("|") and SEPARATOR.match(below):
+            cells |= dict.fromkeys(c.strip().strip("`") for c in head.strip("|").split("|"))
+    return list(cells)
 
 
 def names(key: str) -> list[str]:

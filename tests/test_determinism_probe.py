@@ -18,6 +18,8 @@ stages:
       md5: 0.dir
     - path: models
       md5: 1.dir
+    - path: results.md
+      md5: 2
 """
 
 
@@ -29,6 +31,8 @@ def _project(root: Path) -> Path:
     (root / "metrics" / "train.json").write_text(json.dumps(train))
     (root / "metrics" / "curves" / "loss.tsv").write_text("step\ttimestamp\tloss\n1\t9\t0.5\n")
     (root / "metrics" / "curves" / "ckpt.bin").write_bytes(b"dirpath=" + str(root).encode())
+    table = "Text | not a table\n\n| arm | `fit_wall_s` |\n| --- | ---: |\n"
+    (root / "results.md").write_text(table)
     return root
 
 
@@ -38,10 +42,12 @@ def test_probe_finds_clock_fields_candidates_and_host_paths(tmp_path: Path) -> N
         "metrics/curves/ckpt.bin",
         "metrics/curves/loss.tsv",
         "metrics/train.json",
+        "results.md",
     ]
     assert report["clock"] == {
         "metrics/curves/loss.tsv": ["timestamp"],
         "metrics/train.json": ["fit_wall_s", "wall_s.total", "wall_s.folds[]"],
+        "results.md": ["fit_wall_s"],
     }
     assert report["seconds"] == {"metrics/train.json": ["mts_s"]}  # a string is no reading
     assert report["host"] == {"metrics/curves/ckpt.bin": [f"the path {tmp_path.resolve()}"]}
