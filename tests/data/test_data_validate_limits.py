@@ -184,8 +184,11 @@ def test_validate_flags(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
         "(limit: --max-line-bytes)",
         f"{path}:0: ... 2 more",
     ]
-    assert cli.main(["validate", str(path), "--max-line-bytes", "1000000"]) == 2
-    assert cli.main(["validate", str(path), "--max-problems", "0"]) == 2
+    for flag, value in (("--max-line-bytes", "1000000"), ("--max-problems", "0")):
+        with pytest.raises(SystemExit) as refused:  # argparse: the flag's range, exit 2
+            cli.main(["validate", str(path), flag, value])
+        assert refused.value.code == 2
+        assert f"argument {flag}" in capsys.readouterr().err
 
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")

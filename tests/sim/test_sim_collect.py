@@ -24,6 +24,7 @@ from preempt.data.validate import validate_paths
 from preempt.errors import UserError
 from preempt.figures.sim_closed_loop import make
 from preempt.figures.style import Style
+from preempt.figures.uncertainty import Bootstrap
 from preempt.report import sim_closed_loop
 from preempt.sim.collect import (
     collection_plan,
@@ -241,7 +242,8 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
     n_reactive = (per_attempt["policy"] == "reactive").sum()
     assert peaks["failures"]["attempts"] + peaks["successes"]["attempts"] == n_reactive
 
-    written = make(table, metrics, tmp_path / "fig", Style(), per_attempt, 0.9)
+    boot = Bootstrap.from_params(params)
+    written = make(table, metrics, tmp_path / "fig", Style(), per_attempt, 0.9, boot)
     assert written["png"].stat().st_size > 10_000
 
     # the closed loop wrote its preemptive episodes in the dataset's layout; `collect

@@ -18,7 +18,7 @@ from preempt.detect.confusion import Confusion
 from preempt.detect.offline import decide
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import load_scorer
-from preempt.figures.style import Style
+from preempt.figures.style import FigureInputError, Style
 from preempt.figures.threshold import draw
 from preempt.report import zoo as report
 
@@ -137,18 +137,18 @@ def test_paper_rule_equals_the_detect_stage(run_dir: Path, store_dir: Path) -> N
 
 
 def test_figure_draws_from_the_zoo_curves(run_dir: Path, tmp_path: Path) -> None:
+    """fig_threshold from a real zoo run's curves and summary; without a measured
+    preemptive mean in the statistics it draws the rest and leaves the authors' row out."""
     detect = tmp_path / "detect.json"
     detect.write_text(json.dumps({"bounds": {"reactive_s": 100.0, "oracle_s": 40.0}}))
-    written = draw(
-        "fig_threshold",
-        {"curves": run_dir / "curves.json", "detect": detect},
-        tmp_path / "fig",
-        Style(),
-        {},
-    )
+    stats = tmp_path / "stats.json"
+    stats.write_text(json.dumps({"preemptive": {}}))
+    inputs = {"curves": run_dir / "curves.json", "zoo": run_dir / "zoo.json", "stats": stats}
+    params = {"data": {"sample_period_s": 0.02}}
+    written = draw("fig_threshold", inputs | {"detect": detect}, tmp_path / "fig", Style(), params)
     assert written["png"].stat().st_size > 10_000
-    again = draw("fig_threshold", {"curves": run_dir / "curves.json"}, tmp_path / "b", Style(), {})
-    assert again["png"].is_file()
+    with pytest.raises(FigureInputError, match="detect=PATH"):
+        draw("fig_threshold", inputs, tmp_path / "b", Style(), params)
 
 
 def test_the_cross_fitted_entries_are_chosen_on_every_training_attempt(run_dir: Path) -> None:
