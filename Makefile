@@ -12,7 +12,7 @@ export MUJOCO_GL ?= egl
 # Stages call `preempt`, `dvc` and friends from the project's environment.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro repro-paper paper-stages remote test check lint format bench clean-venv
+.PHONY: install repro repro-paper paper-stages remote test check lint format bench golden clean-venv
 
 install: $(STAMP) $(PLOTS_PAGE)
 
@@ -88,6 +88,11 @@ test: lint $(PLOTS_PAGE)
 # the fast lane while working: lint + every test not marked slow
 check: lint
 	$(TEST_THREADS) $(BIN)/pytest -m "not slow" -q $(XDIST)
+
+# Rewrite tests/golden_ci_outputs.json from a CI-sized `dvc repro` in a throw-away copy: the
+# output hashes that `make test` compares byte for byte. Commit it with the change of results.
+golden: $(STAMP)
+	PREEMPT_UPDATE_GOLDEN=1 $(TEST_THREADS) $(BIN)/pytest -q -p no:xdist tests/test_pipeline_real.py -k golden
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

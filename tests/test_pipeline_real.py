@@ -10,11 +10,13 @@ nothing. Skipped without the mirror; CI has it.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
+from golden import differences, lock_outputs, read_golden, write_golden
 from PIL import Image
 from pipeline_copy import copy_project, run_dvc
 
@@ -165,3 +167,18 @@ def test_second_repro_does_nothing(repro: Path) -> None:
     again = run_dvc(repro, "repro")
     assert again.returncode == 0, again.stderr
     assert "Running stage" not in again.stdout, again.stdout
+
+
+def test_outputs_match_golden(repro: Path) -> None:
+    """Every output's bytes as committed in tests/golden_ci_outputs.json (`make golden`)."""
+    actual = lock_outputs(repro / "dvc.lock")
+    golden = read_golden()
+    if os.environ.get("PREEMPT_UPDATE_GOLDEN") == "1":
+        write_golden(actual, golden["unhashed"])
+        return
+    changed = differences(actual, golden)
+    assert not changed, (
+        "outputs of the CI-sized pipeline differ from tests/golden_ci_outputs.json:\n"
+        + "\n".join(changed)
+        + "\nif the change is intended, run `make golden` and commit the file with it"
+    )
