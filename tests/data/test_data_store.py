@@ -15,6 +15,7 @@ from preempt.data.preprocess import Settings, build_store, detector_summary
 from preempt.data.store import CONTRACT_COLUMNS, Store, StoreError
 from preempt.data.synthetic import FOLDERS, SyntheticDataset
 from preempt.data.validate import ValidationError, parse_file
+from preempt.stages.validate import summarized
 
 SETTINGS = Settings(experiments=dict(FOLDERS), contact=ContactRule())
 
@@ -125,7 +126,8 @@ def test_preprocess_refuses_bad_input_with_validate_messages(
     args = ["preprocess", "--raw", str(raw), "--out", str(out), "--params", "params.yaml"]
     capsys.readouterr()
     assert cli.main(args) == 1
-    assert capsys.readouterr().out.splitlines() == messages
+    # as validate prints them: a fault repeated on several lines once, with those lines
+    assert capsys.readouterr().out.splitlines() == [str(p) for p in summarized(err.value.problems)]
     assert not out.exists()
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import os
+import re
 import subprocess
 import sys
 from datetime import UTC, datetime, timedelta
@@ -206,7 +207,10 @@ def test_junk_file_is_checked_in_bounded_memory(tmp_path: Path) -> None:
     rc, out, rss = run_cli("validate", str(junk), "--max-file-mb", "160")
     assert rc == 1 and rss < 200e6, rss
     lines = out.splitlines()
-    assert len(lines) == 21 and lines[0].startswith(f"{junk}:1: not UTF-8 text")
+    assert lines[0].startswith(f"{junk}:1: not UTF-8 text")
+    alike = [re.search(r"the same on (line \d+|(\d+) more lines)", line) for line in lines[:-1]]
+    listed = sum(1 + (0 if m is None else int(m[2] or 1)) for m in alike)
+    assert listed == 20  # some junk lines fault alike and are printed once, with their lines
     assert lines[-1] == f"{junk}:0: ... 38380 more"  # 38400 lines of 4 KiB, 20 listed
     with junk.open("r+b") as f:
         f.truncate(200 * 2**20)

@@ -41,8 +41,9 @@ def test_junk_lines_list_at_most_max_problems(
     first = EXAMPLE.read_text().splitlines()[0]
     bad.write_text(first + "\n" + "x\n" * (3 * 50))
     assert _code(["validate", str(bad), "--max-problems", "50", "--no-progress"]) == 1
-    listed = capsys.readouterr().out.splitlines()
-    assert len(listed) == 50 + 1 and listed[-1].endswith("... 100 more")
+    listed = capsys.readouterr().out.splitlines()  # 50 alike, printed once, then the count
+    assert len(listed) == 2 and listed[0].endswith("; the same on 49 more lines (3-51)")
+    assert listed[-1].endswith("... 100 more")
 
 
 def test_the_cap_is_the_help_range(capsys: pytest.CaptureFixture[str]) -> None:

@@ -32,7 +32,7 @@ from preempt.data.store import ATTEMPTS_FILE, META_FILE, SAMPLES_FILE, Store
 from preempt.data.validate import ValidationError
 from preempt.errors import UserError
 from preempt.stages._defaults import PARAMS_HELP, params_or_defaults
-from preempt.stages.validate import problem_line
+from preempt.stages.validate import problem_line, summarized
 
 log = logging.getLogger(__name__)
 
@@ -141,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
         try:
             store = build_store(args.raw, settings)
         except ValidationError as err:
-            for problem in err.problems:
+            for problem in summarized(err.problems):
                 sys.stdout.write(problem_line(problem) + "\n")
             if any("experiment folder missing" in p.message for p in err.problems):
                 log.error("your own layout? name its folders: --experiment ROLE=FOLDER")

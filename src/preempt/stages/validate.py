@@ -74,17 +74,58 @@ def problem_line(problem: Problem) -> str:
     return f"{file}:{problem.line}: {message}"
 
 
+#: line 1 with at least this many field faults, one a name where a number belongs, is a header
+HEADER_FAULTS = 3
+HEADER_HINT = (
+    "a header row? the dataset's CSVs have none: delete line 1 (its fields are names, "
+    "not values; the columns are in docs/formats.md)"
+)
+
+
+def _is_header(line_one: list[Problem]) -> bool:
+    """Line 1 faults in most fields, with text where a number belongs: a header row."""
+    return len(line_one) >= HEADER_FAULTS and any(
+        p.message.endswith("is not a number") for p in line_one
+    )
+
+
+def summarized(problems: list[Problem]) -> list[Problem]:
+    """The problems as a person reads them: a header row named once instead of a fault per
+    field, and a fault repeated verbatim on many lines (a wrong column count) listed once
+    with the count and range of the lines it is on."""
+    out: list[Problem] = []
+    for file in dict.fromkeys(p.file for p in problems):
+        mine = [p for p in problems if p.file == file]
+        line_one = [p for p in mine if p.line == 1]
+        if _is_header(line_one):
+            mine = [Problem(file, 1, HEADER_HINT)] + [p for p in mine if p.line != 1]
+        lines: dict[str, list[int]] = {}
+        for p in mine:
+            lines.setdefault(p.message, []).append(p.line)
+        for message, at in lines.items():
+            if len(at) == 1 or at[0] == 0:
+                out.extend(Problem(file, line, message) for line in at)
+                continue
+            more = (
+                f"; the same on line {at[1]}"
+                if len(at) == 2
+                else f"; the same on {len(at) - 1} more lines ({at[1]}-{at[-1]})"
+            )
+            out.append(Problem(file, at[0], message + more))
+    return out
+
+
 def run(args: argparse.Namespace) -> int:
     limits = Limits(args.max_line_bytes, args.max_file_mb, args.max_problems)
     n_files, problems = validate_paths(args.paths, limits, progress=not args.no_progress)
     if n_files == 0:
         log.error("no CSV files under %s", " ".join(map(str, args.paths)))
         return 1
-    for problem in problems:
+    for problem in summarized(problems):
         sys.stdout.write(problem_line(problem) + "\n")
     bad = len({p.file for p in problems})
     if problems:
-        log.error("%d of %d files have problems (%d listed)", bad, n_files, len(problems))
+        log.error("%d of %d files have problems (%d found)", bad, n_files, len(problems))
         return 1
     log.info("%d files checked: all in the dataset's format", n_files)
     return 0
