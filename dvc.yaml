@@ -271,6 +271,7 @@ stages:
       - src/preempt/makespan/params.py
       - src/preempt/makespan/rates.py
       - src/preempt/makespan/regime.py
+      - src/preempt/makespan/rounding.py
       - src/preempt/makespan/simulate.py
       - src/preempt/makespan/solver.py
       - src/preempt/makespan/spec.py

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import math
 import sys
 from collections.abc import Callable, Iterator, Mapping
@@ -24,7 +25,10 @@ from preempt.columns import OUTCOMES
 from preempt.makespan.decision import Observations, decide
 from preempt.makespan.params import MakespanInputError, PreemptiveParams, ReactiveParams
 from preempt.makespan.rates import UserRates
+from preempt.makespan.rounding import shares_of
 from preempt.makespan.summary import observed_summary, preemptive_summary, reactive_summary
+
+log = logging.getLogger(__name__)
 
 
 def emit(result: dict[str, Any], as_json: bool, words: str) -> None:
@@ -193,16 +197,33 @@ def _given(args: argparse.Namespace, flags: tuple[str, ...]) -> list[str]:
     return [f for f in flags if getattr(args, f[2:].replace("-", "_"), None) is not None]
 
 
+def _rescaled(outcome: str, rates: dict[str, float | None]) -> dict[str, float | None]:
+    """Two rates of one outcome as `shares_of` leaves them (noted when rescaled); a missing
+    one is left for `UserRates` to name."""
+    if any(v is None for v in rates.values()):
+        return rates
+    shares, note = shares_of(outcome, rates)
+    if note:
+        log.warning("%s", note)
+    return shares
+
+
 def user_rates(args: argparse.Namespace) -> UserRates:
-    """The rates form of the flags (`preempt.makespan.rates`), each rate checked."""
+    """The rates form of the flags (`preempt.makespan.rates`), each rate checked; the two
+    rates of one outcome that sum past 1 by rounding only (six digits pasted from a file)
+    are rescaled, with a note that says so (`preempt.makespan.rounding`)."""
     undecided = 0.0 if args.undecided_rate is None else args.undecided_rate
     on_success, on_failure = args.undecided_success_rate, args.undecided_failure_rate
+    success = {
+        "false_abort_rate": args.false_abort_rate,
+        "undecided_success_rate": undecided if on_success is None else on_success,
+    }
+    failure = {
+        "catch_rate": args.catch_rate,
+        "undecided_failure_rate": undecided if on_failure is None else on_failure,
+    }
     return UserRates(
-        args.p_success,
-        catch_rate=args.catch_rate,
-        false_abort_rate=args.false_abort_rate,
-        undecided_success_rate=undecided if on_success is None else on_success,
-        undecided_failure_rate=undecided if on_failure is None else on_failure,
+        args.p_success, **_rescaled("success", success), **_rescaled("failure", failure)
     )
 
 
