@@ -2,12 +2,18 @@
 
 from __future__ import annotations
 
+import logging
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 
+from preempt.cli import main
 from preempt.paths import PROJECT_ROOT
+
+#: `refused(argv, what)`: run a command that must refuse; returns its one error line
+Refused = Callable[[list[str], object], str]
 
 
 def mirror_dir() -> Path | None:
@@ -31,6 +37,22 @@ def mirror() -> Path:
 @pytest.fixture(scope="session")
 def project_root() -> Path:
     return PROJECT_ROOT
+
+
+@pytest.fixture
+def refused(caplog: pytest.LogCaptureFixture) -> Refused:
+    """Run a command that must refuse: exit 2, one error line, naming `what`."""
+
+    def check(argv: list[str], what: object) -> str:
+        caplog.clear()
+        with caplog.at_level(logging.ERROR):
+            assert main(argv) == 2
+        errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
+        assert len(errors) == 1 and "\n" not in errors[0], errors
+        assert str(what) in errors[0], errors
+        return errors[0]
+
+    return check
 
 
 #: The longest modules, started first so that `pytest -n 2` (make test) does not end on one of

@@ -309,22 +309,6 @@ def test_stale_checkpoints_are_discarded_file_by_file(
 
 
 @pytest.fixture
-def refused(caplog: pytest.LogCaptureFixture):  # type: ignore[no-untyped-def]
-    """Run a command that must refuse: exit 2 and one error line naming `path`."""
-
-    def check(argv: list[str], path: Path) -> str:
-        caplog.clear()
-        with caplog.at_level(logging.ERROR):
-            assert main(argv) == 2
-        errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
-        assert len(errors) == 1 and "\n" not in errors[0], errors
-        assert str(path) in errors[0], errors
-        return errors[0]
-
-    return check
-
-
-@pytest.fixture
 def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     """Any simulation, training or sweep fails the test: refusals come before the work."""
 

@@ -10,7 +10,6 @@ in the middle of a download leaves no temporary behind.
 from __future__ import annotations
 
 import http.server
-import logging
 import os
 import shutil
 import signal
@@ -42,23 +41,8 @@ BREAKEVEN = [
     "--false-abort-rate", "0.1", "--mts", "20", "--mtf", "45", "--mtn", "8",
 ]  # fmt: skip
 
+#: the shared `refused` fixture (tests/conftest.py): run a command that must refuse
 Refused = Callable[[list[str], object], str]
-
-
-@pytest.fixture
-def refused(caplog: pytest.LogCaptureFixture) -> Refused:
-    """Run a command that must refuse: exit 2, one error line, naming `what`."""
-
-    def check(argv: list[str], what: object) -> str:
-        caplog.clear()
-        with caplog.at_level(logging.ERROR):
-            assert main(argv) == 2
-        errors = [r.getMessage() for r in caplog.records if r.levelno >= logging.ERROR]
-        assert len(errors) == 1 and "\n" not in errors[0], errors
-        assert str(what) in errors[0], errors
-        return errors[0]
-
-    return check
 
 
 def _snapshot(folder: Path) -> dict[str, bytes | str]:
