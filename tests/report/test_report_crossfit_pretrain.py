@@ -50,7 +50,7 @@ def test_the_rows_and_their_verdicts() -> None:
         "pretrain_vs_base_eq1_s",
     ]
     assert rows["pretrain_sim_attempts"].reproduced == 250
-    assert "60 epochs there (103 s), best at 41" in rows["pretrain_sim_attempts"].note
+    assert "60 epochs there, best at 41" in rows["pretrain_sim_attempts"].note
     assert rows["pretrain_oof_window_auc"].reproduced == 0.79
     assert "from scratch 0.815" in rows["pretrain_oof_window_auc"].note
     assert "slower, the interval above 0" in rows["pretrain_vs_base_oof_eq1_s"].note
@@ -64,3 +64,4 @@ def test_the_rows_and_their_verdicts() -> None:
         section.markdown
     )
     assert "Training cost here: fold fits 7 min in all, 130–150 s each." in section.markdown
+    assert "60 epochs there (103 s), best at 41" in section.markdown
