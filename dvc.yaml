@@ -5,949 +5,407 @@ stages:
   # mirror and upstream are byte-identical, which the committed manifest verifies per file.
   fetch:
     cmd: preempt fetch --params params.yaml --out data/raw
-    deps:
-      - data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS
-      - src/preempt/__init__.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/fetch.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/fetch.py
-    params:
-      - data.source
-    outs:
-      - data/raw
+    deps: [data/checksums/Preemptive-BT_WRS-Bearing-Data-9775c73a49cce6b34b6e54ccdb9a4bd34c8cae01.SHA256SUMS,
+        src/preempt/__init__.py, src/preempt/config.py, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/outpaths.py, src/preempt/paths.py,
+        src/preempt/schema.py, src/preempt/stages/__init__.py, src/preempt/stages/fetch.py,
+        src/preempt/data/__init__.py, src/preempt/data/fetch.py]
+    params: [data.source]
+    outs: [data/raw]
 
-  # Which attempts: conf/dataset. real: the download data/raw -> data/store; `-S
-  # dataset=sim`: the simulated cell's training and reactive attempts (stage collect,
-  # data/sim/raw) and its preemptive episodes (stage sim_closed_loop) ->
-  # data/sim/store, which every stage below reads as ${dataset.store}.
+  # conf/dataset: real (data/raw -> data/store) or `-S dataset=sim` (collect's and
+  # sim_closed_loop's attempts -> data/sim/store); every stage reads ${dataset.store}.
   preprocess:
     cmd: preempt preprocess --raw ${dataset.raw} ${dataset.preemptive_raw} --params params.yaml
       --out ${dataset.store}
-    deps:
-      - ${dataset.raw}
-      - ${dataset.preemptive_raw}
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/_defaults.py
-      - src/preempt/stages/arguments.py
-      - src/preempt/stages/preprocess.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/contact.py
-      - src/preempt/data/preprocess.py
-      - src/preempt/data/store.py
-      - src/preempt/data/validate.py
-      - src/preempt/stages/validate.py
-    params:
-      - data.experiments
-      - data.contact
-      - data.detector
-      - data.preprocess
-    outs:
-      - ${dataset.store}
+    deps: ["${dataset.raw}", "${dataset.preemptive_raw}", src/preempt/__init__.py,
+        src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/numfmt.py, src/preempt/outpaths.py,
+        src/preempt/paths.py, src/preempt/schema.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/_defaults.py, src/preempt/stages/arguments.py,
+        src/preempt/stages/preprocess.py, src/preempt/data/__init__.py,
+        src/preempt/data/contact.py, src/preempt/data/preprocess.py,
+        src/preempt/data/store.py, src/preempt/data/validate.py,
+        src/preempt/stages/validate.py]
+    params: [data.experiments, data.contact, data.detector, data.preprocess]
+    outs: ["${dataset.store}"]
 
   experiment_stats:
     cmd: preempt experiment_stats --store ${dataset.store} --params params.yaml
       --out metrics/experiment_stats.json
-    deps:
-      - ${dataset.store}
-      - src/preempt/__init__.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/experiment_stats.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/experiment_stats.py
-      - src/preempt/columns.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-    params:
-      - data.sample_period_s
-      - stats
-      - seed
-    outs:
-      - metrics/experiment_stats.json:
-          cache: false
+    deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/analysis,
+        src/preempt/columns.py, src/preempt/config.py, src/preempt/data,
+        src/preempt/errors.py, src/preempt/io.py, src/preempt/outpaths.py,
+        src/preempt/paths.py, src/preempt/schema.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/experiment_stats.py]
+    params: [data.sample_period_s, stats, seed]
+    outs: [{metrics/experiment_stats.json: {cache: false}}]
 
-  # The FCN failure predictor (default: the paper's configuration; `dvc exp run -S
-  # model=gru` or `-S train=ci` for others). Lightning checkpoints persist in
-  # checkpoints/train so an interrupted run resumes from last.ckpt.
+  # The FCN failure predictor (the paper's; `dvc exp run -S model=gru` or `-S train=ci`
+  # for others); checkpoints persist in models/.work/train (a rerun resumes).
   train:
-    cmd: preempt train --store ${dataset.store} --params params.yaml --out models
-      --work-dir checkpoints/train --metrics metrics/train.json --live-dir metrics/train_live
-    deps:
-      - ${dataset.store}
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/log.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/train.py
-      - src/preempt/training/__init__.py
-      - src/preempt/training/data.py
-      - src/preempt/training/epoch_log.py
-      - src/preempt/training/fit.py
-      - src/preempt/training/module.py
-      - src/preempt/training/run.py
-      - src/preempt/models
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      # the downstream evaluation (the paper's rule and Eq. 1 on validation and reactive)
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/downstream.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-    params:
-      - model
-      - train
-      - data.window
-      - data.sample_period_s
-      - detect.threshold
-      - detect.inclusive
-      - detect.window
-      - detect.start
-      - detect.start_offset_samples
-      - detect.experiment
-      - stats.time_source
-      - seed
-    outs:
-      - models
-      - checkpoints/train:
-          persist: true
-      - metrics/train.json:
-          cache: false
-      - metrics/train_live/metrics.json:
-          cache: false
+    cmd: preempt train --store ${dataset.store} --params params.yaml --out models/train
+      --work-dir models/.work/train --metrics metrics/train.json --live-dir metrics/train_live
+      --timings metrics/timings/train.json
+    deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py, src/preempt/log.py,
+        src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/timings.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/train.py, src/preempt/training/__init__.py,
+        src/preempt/training/data.py, src/preempt/training/epoch_log.py,
+        src/preempt/training/fit.py, src/preempt/training/module.py,
+        src/preempt/training/run.py, src/preempt/models, src/preempt/data/__init__.py,
+        src/preempt/data/index.py, src/preempt/data/store.py]
+    params: [model, train, data.window, seed]
+    outs: [models/train, {models/.work/train: {persist: true}},
+        {metrics/train.json: {cache: false}},
+        {metrics/train_live/metrics.json: {cache: false}}]
     plots:
       - metrics/train_live/plots/metrics:
           cache: false
           x: step
 
-  # The training ablation (conf/ablation): one Hydra sweep of
-  # `python -m preempt.stages.train -m` over arms (model x sampling) x seeds, the jobs in
-  # runs/ablation, the table (mean ± SD,
-  # downstream makespan included) and the paired comparisons in metrics/ablation.
-  # The jobs compose conf/ (hence the conf deps); params ablation/detect are passed to them.
-  # Deps: the stage module's imports, and the sweep jobs' (the train stage's module).
+  # The training ablation (conf/ablation): one Hydra sweep of `python -m
+  # preempt.stages.train -m` over arms x seeds, each job exporting into models/ablation;
+  # the jobs compose conf/ (hence the conf deps and the train stage's module).
   ablation:
-    cmd: preempt ablation --store ${dataset.store} --params params.yaml --runs runs/ablation
-      --out metrics/ablation
-    deps:
-      - ${dataset.store}
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/log.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/ablation.py
-      - src/preempt/stages/train.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/ablation.py
-      - src/preempt/analysis/downstream.py
-      - src/preempt/training/__init__.py
-      - src/preempt/training/aggregate.py
-      - src/preempt/training/data.py
-      - src/preempt/training/epoch_log.py
-      - src/preempt/training/fit.py
-      - src/preempt/training/module.py
-      - src/preempt/training/run.py
-      - src/preempt/models
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - conf/ablation
-      - conf/model/paper_fcn.yaml
-      - conf/model/khanna_fcn.yaml
-      - conf/train/paper.yaml
-      - conf/hydra/launcher/joblib_local.yaml
-    params:
-      - ablation
-      - detect.threshold
-      - detect.inclusive
-      - detect.window
-      - detect.start
-      - detect.start_offset_samples
-      - detect.experiment
-      - stats.time_source
-      - data.window
-      - data.sample_period_s
-    outs:
-      - runs/ablation
-      - metrics/ablation/summary.csv:
-          cache: false
-      - metrics/ablation/summary.md:
-          cache: false
-      - metrics/ablation/summary.json:
-          cache: false
-      - metrics/ablation/comparison.json:
-          cache: false
+    cmd: preempt ablation --store ${dataset.store} --params params.yaml --runs models/ablation
+      --timings metrics/timings/ablation.json
+    deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py, src/preempt/log.py,
+        src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/timings.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/ablation.py, src/preempt/stages/train.py,
+        src/preempt/training/__init__.py, src/preempt/training/data.py,
+        src/preempt/training/epoch_log.py, src/preempt/training/fit.py,
+        src/preempt/training/module.py, src/preempt/training/run.py, src/preempt/models,
+        src/preempt/data/__init__.py, src/preempt/data/index.py, src/preempt/data/store.py,
+        conf/ablation, conf/model/paper_fcn.yaml, conf/model/khanna_fcn.yaml,
+        conf/train/paper.yaml, conf/hydra/launcher/joblib_local.yaml]
+    params: [ablation.name, ablation.arms, ablation.seeds, ablation.n_jobs,
+        ablation.threads, ablation.max_attempts, ablation.val_fraction, ablation.stream,
+        ablation.windows, data.window]
+    outs: [models/ablation]
 
-  # The makespan model: closed forms derived from the chains of Fig. 3, checked against
-  # Eq. 9 / Eq. 1 as printed; the Fig. 6 sweep table around the predictor's operating
-  # point measured by `detect` (without --operating-point it uses the labelled placeholder
-  # of params makespan.predictor_placeholder).
+  # Each job's model with the paper's rule on its validation attempts: the table (mean
+  # ± SD over seeds) and the paired comparisons (an evaluation stage: seconds).
+  ablation_eval:
+    cmd: preempt ablation_eval --store ${dataset.store} --params params.yaml
+      --runs models/ablation --out metrics/ablation
+    deps: ["${dataset.store}", models/ablation, src/preempt/__init__.py,
+        src/preempt/analysis, src/preempt/columns.py, src/preempt/config.py,
+        src/preempt/data, src/preempt/detect, src/preempt/errors.py, src/preempt/io.py,
+        src/preempt/makespan, src/preempt/models, src/preempt/numfmt.py,
+        src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/progress.py,
+        src/preempt/readers.py, src/preempt/schema.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/_inputs.py, src/preempt/stages/ablation_eval.py,
+        src/preempt/training]
+    params: [ablation.name, ablation.compare, detect.threshold, detect.inclusive,
+        detect.window, detect.start, detect.start_offset_samples, detect.experiment,
+        stats.time_source, data.window, data.sample_period_s]
+    outs: [{metrics/ablation/summary.csv: {cache: false}},
+        {metrics/ablation/summary.md: {cache: false}},
+        {metrics/ablation/summary.json: {cache: false}},
+        {metrics/ablation/comparison.json: {cache: false}}]
+
+  # The makespan model: closed forms from the chains of Fig. 3 against Eq. 9 / Eq. 1 as
+  # printed; the Fig. 6 sweep around detect's operating point.
   makespan:
     cmd: preempt makespan stage --stats metrics/experiment_stats.json --params params.yaml
       --operating-point metrics/detect_operating_point.json --metrics metrics/makespan.json
       --sweep metrics/makespan_sweep.csv --headline metrics/makespan_headline.json
-    deps:
-      - metrics/experiment_stats.json
-      - metrics/detect_operating_point.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/yamlio.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/_help.py
-      - src/preempt/stages/_makespan_calc.py
-      - src/preempt/stages/arguments.py
-      - src/preempt/stages/makespan.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/makespan_model.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/breakeven.py
-      - src/preempt/figures/style.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/breakeven.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/decision.py
-      - src/preempt/makespan/derive.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/rates.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/rounding.py
-      - src/preempt/makespan/simulate.py
-      - src/preempt/makespan/solver.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/makespan/summary.py
-      - src/preempt/makespan/sweep.py
-    params:
-      - makespan
-    outs:
-      - metrics/makespan_sweep.csv:
-          cache: false
-      - metrics/makespan.json:
-          cache: false
-    metrics:
-      - metrics/makespan_headline.json:
-          cache: false
+    deps: [metrics/experiment_stats.json, metrics/detect_operating_point.json,
+        src/preempt/__init__.py, src/preempt/analysis, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/errors.py, src/preempt/figures,
+        src/preempt/io.py, src/preempt/makespan, src/preempt/numfmt.py,
+        src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/stages/__init__.py, src/preempt/stages/_help.py,
+        src/preempt/stages/_makespan_calc.py, src/preempt/stages/arguments.py,
+        src/preempt/stages/makespan.py, src/preempt/yamlio.py]
+    params: [makespan]
+    outs: [{metrics/makespan_sweep.csv: {cache: false}},
+        {metrics/makespan.json: {cache: false}}]
+    metrics: [{metrics/makespan_headline.json: {cache: false}}]
 
-  # Early failure detection: the trained detector with the paper's rule (conf/detect) on
-  # the held-out reactive experiment (and in-sample on training); the authors' recorded
-  # detector reconstructed on the preemptive one; Eq. 1 from our confusion matrix.
+  # The trained detector with the paper's rule on the held-out reactive experiment; the
+  # authors' recorded detector on the preemptive one; Eq. 1 from our confusion matrix.
   detect:
-    cmd: preempt detect --store ${dataset.store} --model models/model.pt --params params.yaml
+    cmd: preempt detect --store ${dataset.store} --model models/train/model.pt --params params.yaml
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json
       --decisions metrics/detect_decisions.csv
       --operating-point metrics/detect_operating_point.json --no-progress
       --headline metrics/detect_headline.json
-    deps:
-      - ${dataset.store}
-      - models
-      - metrics/experiment_stats.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/_inputs.py
-      - src/preempt/stages/detect.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/bounds.py
-      - src/preempt/analysis/detect.py
-      - src/preempt/analysis/measured.py
-      - src/preempt/analysis/replay.py
-      # MTS / MTF: attempt durations and episodes (preempt.data.episodes)
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/bounded.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/recorded.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - src/preempt/models
-    params:
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-      - seed
-    outs:
-      - metrics/detect_decisions.csv:
-          cache: false
-      - metrics/detect_operating_point.json:
-          cache: false
-      - metrics/detect.json:
-          cache: false
-    metrics:
-      - metrics/detect_headline.json:
-          cache: false
+    deps: ["${dataset.store}", models/train, metrics/experiment_stats.json,
+        src/preempt/__init__.py, src/preempt/analysis, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/data, src/preempt/detect, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/makespan, src/preempt/models, src/preempt/numfmt.py,
+        src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/_inputs.py, src/preempt/stages/detect.py]
+    params: [detect, data.window, data.sample_period_s, stats.time_source, seed]
+    outs: [{metrics/detect_decisions.csv: {cache: false}},
+        {metrics/detect_operating_point.json: {cache: false}},
+        {metrics/detect.json: {cache: false}}]
+    metrics: [{metrics/detect_headline.json: {cache: false}}]
 
-  # The model zoo (issue 5, "Better than the paper"): each rival trained with its budget
-  # (params zoo.budgets; the paper FCN is the train stage's export, not retrained), then
-  # every model through one protocol: the paper's rule and the rule chosen by
-  # cross-validated Eq. 1 makespan on the training experiment, both reported once on the
-  # reactive verification set; the best detector picked on training only.
+  # The model zoo: each model trained with its budget (zoo.budgets; zoo_train@paper_fcn
+  # repeats the train stage's training, issue 24).
   zoo_train:
     foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:
       cmd: preempt zoo_train ${item} --store ${dataset.store} --params params.yaml
-        --out models_zoo/${item} --metrics metrics/zoo_train/${item}.json --no-progress
-      deps:
-        - ${dataset.store}
-        - conf/model/${item}.yaml
-        - src/preempt/__init__.py
-        - src/preempt/columns.py
-        - src/preempt/config.py
-        - src/preempt/errors.py
-        - src/preempt/io.py
-        - src/preempt/paths.py
-        - src/preempt/progress.py
-        - src/preempt/schema.py
-        - src/preempt/stages/__init__.py
-        - src/preempt/stages/zoo_train.py
-        - src/preempt/training/__init__.py
-        - src/preempt/analysis/__init__.py
-        - src/preempt/analysis/downstream.py
-        - src/preempt/training/data.py
-        - src/preempt/training/epoch_log.py
-        - src/preempt/training/fit.py
-        - src/preempt/training/module.py
-        - src/preempt/training/run.py
-        - src/preempt/training/zoo_params.py
-        - src/preempt/models
-        - src/preempt/data/__init__.py
-        - src/preempt/data/episodes.py
-        - src/preempt/data/store.py
-        - src/preempt/detect/__init__.py
-        - src/preempt/detect/confusion.py
-        - src/preempt/detect/offline.py
-        - src/preempt/detect/rule.py
-        - src/preempt/detect/scorer.py
-        - src/preempt/makespan/__init__.py
-        - src/preempt/makespan/formulas.py
-        - src/preempt/makespan/measured.py
-        - src/preempt/makespan/params.py
-        - src/preempt/numfmt.py
-      params:
-        - zoo.models
-        - zoo.budgets.${item}
-        - zoo.train
-        - data.window
-        - data.sample_period_s
-        # the downstream evaluation in the training metrics (preempt.analysis.downstream)
-        - detect.threshold
-        - detect.inclusive
-        - detect.window
-        - detect.start
-        - detect.start_offset_samples
-        - detect.experiment
-        - stats.time_source
-        - seed
-      outs:
-        - models_zoo/${item}
-        - metrics/zoo_train/${item}.json:
-            cache: false
+        --out models/zoo_train/${item} --metrics metrics/zoo_train/${item}.json --no-progress
+        --timings metrics/timings/zoo_train@${item}.json
+      deps: ["${dataset.store}", "conf/model/${item}.yaml", src/preempt/__init__.py,
+          src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
+          src/preempt/io.py, src/preempt/paths.py, src/preempt/progress.py,
+          src/preempt/readers.py, src/preempt/schema.py, src/preempt/timings.py,
+          src/preempt/stages/__init__.py, src/preempt/stages/zoo_train.py,
+          src/preempt/training/__init__.py, src/preempt/training/data.py,
+          src/preempt/training/epoch_log.py, src/preempt/training/fit.py,
+          src/preempt/training/module.py, src/preempt/training/run.py,
+          src/preempt/training/zoo_params.py, src/preempt/models,
+          src/preempt/data/__init__.py, src/preempt/data/index.py,
+          src/preempt/data/store.py]
+      params: [zoo.models, "zoo.budgets.${item}", zoo.train, data.window, seed]
+      outs: ["models/zoo_train/${item}", {"metrics/zoo_train/${item}.json": {cache: false}}]
 
-  # K-fold cross-fitting (docs/crossfit.md): fold models without their fold, the
-  # out-of-fold traces of every training attempt, calibration fitted and scored on them.
-  # zoo.crossfit.budget {} trains each fold as the zoo trains the model (zoo=ci: CI-sized).
+  # K-fold cross-fitting (docs/crossfit.md): fold models without their fold and the plan;
+  # zoo.crossfit.budget {} trains each fold as the zoo trains the model.
   crossfit:
     foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:
       cmd: preempt crossfit ${item} --store ${dataset.store} --params params.yaml
-        --out models_crossfit/${item} --traces metrics/crossfit/${item}_oof.npz
-        --metrics metrics/crossfit/${item}.json --work-dir checkpoints/crossfit/${item}
-        --no-progress
-      deps:
-        - ${dataset.store}
-        - conf/model/${item}.yaml
-        - src/preempt/__init__.py
-        - src/preempt/columns.py
-        - src/preempt/config.py
-        - src/preempt/errors.py
-        - src/preempt/io.py
-        - src/preempt/numfmt.py
-        - src/preempt/paths.py
-        - src/preempt/progress.py
-        - src/preempt/schema.py
-        - src/preempt/stages/__init__.py
-        - src/preempt/stages/crossfit.py
-        - src/preempt/analysis/__init__.py
-        - src/preempt/analysis/calibration.py
-        - src/preempt/analysis/downstream.py
-        - src/preempt/analysis/measured.py
-        - src/preempt/analysis/oof.py
-        - src/preempt/analysis/select.py
-        - src/preempt/training/__init__.py
-        - src/preempt/training/crossfit.py
-        - src/preempt/training/data.py
-        - src/preempt/training/epoch_log.py
-        - src/preempt/training/fit.py
-        - src/preempt/training/module.py
-        - src/preempt/training/zoo_params.py
-        - src/preempt/models
-        - src/preempt/data/__init__.py
-        - src/preempt/data/episodes.py
-        - src/preempt/data/store.py
-        - src/preempt/detect/__init__.py
-        - src/preempt/detect/confusion.py
-        - src/preempt/detect/offline.py
-        - src/preempt/detect/rule.py
-        - src/preempt/detect/scorer.py
-        - src/preempt/makespan/__init__.py
-        - src/preempt/makespan/formulas.py
-        - src/preempt/makespan/measured.py
-        - src/preempt/makespan/params.py
-      params:
-        - zoo.models
-        - zoo.budgets
-        - zoo.crossfit
-        - zoo.train
-        - data.window
-        - data.sample_period_s
-        - detect.threshold
-        - detect.inclusive
-        - detect.window
-        - detect.start
-        - detect.start_offset_samples
-        - stats.time_source
-        - seed
-      outs:
-        - models_crossfit/${item}
-        - metrics/crossfit/${item}_oof.npz
-        - checkpoints/crossfit/${item}:
-            persist: true
-        - metrics/crossfit/${item}.json:
-            cache: false
+        --out models/crossfit/${item} --work-dir models/.work/crossfit/${item}
+        --timings metrics/timings/crossfit@${item}.json --no-progress
+      deps: ["${dataset.store}", "conf/model/${item}.yaml", src/preempt/__init__.py,
+          src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
+          src/preempt/io.py, src/preempt/outpaths.py, src/preempt/paths.py,
+          src/preempt/progress.py, src/preempt/readers.py, src/preempt/schema.py,
+          src/preempt/timings.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/crossfit.py, src/preempt/training/__init__.py,
+          src/preempt/training/crossfit.py, src/preempt/training/data.py,
+          src/preempt/training/epoch_log.py, src/preempt/training/fit.py,
+          src/preempt/training/module.py, src/preempt/training/zoo_params.py,
+          src/preempt/models, src/preempt/data/__init__.py, src/preempt/data/folds.py,
+          src/preempt/data/index.py, src/preempt/data/store.py]
+      params: [zoo.models, zoo.budgets, zoo.crossfit.folds, zoo.crossfit.seed,
+          zoo.crossfit.max_attempts, zoo.crossfit.refit, zoo.crossfit.budget, zoo.train,
+          data.window, data.sample_period_s, seed]
+      outs: ["models/crossfit/${item}", {"models/.work/crossfit/${item}": {persist: true}}]
 
-  # Issue 17's extra-data ablation (docs/crossfit.md): the cross-fit with the preemptive
-  # experiment's attempts its recorded detector did not preempt added to every fold's
-  # training, against crossfit@NAME, paired with the paper's rule (khanna_fcn: the
-  # paper's FCN would take about 1 h 20 min here).
+  # The out-of-fold traces of crossfit@NAME's fold models, calibration fitted on them.
+  crossfit_eval:
+    foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
+    do:
+      cmd: preempt crossfit_eval ${item} --store ${dataset.store} --params params.yaml
+        --models models/crossfit/${item} --traces metrics/crossfit/${item}_oof.npz
+        --metrics metrics/crossfit/${item}.json
+      deps: ["${dataset.store}", "models/crossfit/${item}", src/preempt/__init__.py,
+          src/preempt/analysis, src/preempt/columns.py, src/preempt/config.py,
+          src/preempt/data, src/preempt/detect, src/preempt/errors.py, src/preempt/io.py,
+          src/preempt/makespan, src/preempt/models, src/preempt/numfmt.py,
+          src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/readers.py,
+          src/preempt/schema.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/crossfit_eval.py, src/preempt/training]
+      params: [zoo.crossfit, data.window, data.sample_period_s, detect, stats.time_source]
+      outs: ["metrics/crossfit/${item}_oof.npz",
+          {"metrics/crossfit/${item}.json": {cache: false}}]
+
+  # Issue 17's extra-data ablation: crossfit@NAME's folds, each also trained on the
+  # preemptive experiment's attempts its recorded detector let run.
   crossfit_extra:
     foreach: [khanna_fcn]
     do:
       cmd: preempt crossfit_extra ${item} --store ${dataset.store} --params params.yaml
-        --base-models models_crossfit/${item} --base-traces metrics/crossfit/${item}_oof.npz
-        --out models_crossfit_extra/${item} --traces metrics/crossfit_extra/${item}_oof.npz
-        --metrics metrics/crossfit_extra/${item}.json --work-dir checkpoints/crossfit_extra/${item}
-        --no-progress
-      deps:
-        - ${dataset.store}
-        - models_crossfit/${item}
-        - metrics/crossfit/${item}_oof.npz
-        - conf/model/${item}.yaml
-        - src/preempt/__init__.py
-        - src/preempt/analysis/__init__.py
-        - src/preempt/analysis/bounds.py
-        - src/preempt/analysis/calibration.py
-        - src/preempt/analysis/downstream.py
-        - src/preempt/analysis/extra_data.py
-        - src/preempt/analysis/intervals.py
-        - src/preempt/analysis/measured.py
-        - src/preempt/analysis/oof.py
-        - src/preempt/analysis/policies.py
-        - src/preempt/analysis/replay.py
-        - src/preempt/analysis/select.py
-        - src/preempt/analysis/stopping.py
-        - src/preempt/analysis/timed_threshold.py
-        - src/preempt/analysis/zoo.py
-        - src/preempt/analysis/zoo_table.py
-        - src/preempt/columns.py
-        - src/preempt/config.py
-        - src/preempt/data/__init__.py
-        - src/preempt/data/episodes.py
-        - src/preempt/data/store.py
-        - src/preempt/detect/__init__.py
-        - src/preempt/detect/confusion.py
-        - src/preempt/detect/offline.py
-        - src/preempt/detect/rule.py
-        - src/preempt/detect/scorer.py
-        - src/preempt/errors.py
-        - src/preempt/io.py
-        - src/preempt/makespan/__init__.py
-        - src/preempt/makespan/formulas.py
-        - src/preempt/makespan/measured.py
-        - src/preempt/makespan/params.py
-        - src/preempt/models
-        - src/preempt/numfmt.py
-        - src/preempt/paths.py
-        - src/preempt/progress.py
-        - src/preempt/schema.py
-        - src/preempt/stages/__init__.py
-        - src/preempt/stages/crossfit.py
-        - src/preempt/stages/crossfit_extra.py
-        - src/preempt/training/__init__.py
-        - src/preempt/training/crossfit.py
-        - src/preempt/training/data.py
-        - src/preempt/training/epoch_log.py
-        - src/preempt/training/extra_data.py
-        - src/preempt/training/fit.py
-        - src/preempt/training/module.py
-        - src/preempt/training/zoo_params.py
-      params:
-        - zoo.models
-        - zoo.budgets
-        - zoo.crossfit
-        - zoo.train
-        - zoo.policies.bootstrap
-        - zoo.selection.seed
-        - zoo.max_attempts
-        - data.window
-        - data.sample_period_s
-        - detect.threshold
-        - detect.inclusive
-        - detect.window
-        - detect.start
-        - detect.start_offset_samples
-        - detect.experiment
-        - detect.recorded_experiment
-        - stats.time_source
-        - seed
-      outs:
-        - models_crossfit_extra/${item}
-        - metrics/crossfit_extra/${item}_oof.npz
-        - checkpoints/crossfit_extra/${item}:
-            persist: true
-        - metrics/crossfit_extra/${item}.json:
-            cache: false
+        --base-models models/crossfit/${item} --out models/crossfit_extra/${item}
+        --work-dir models/.work/crossfit_extra/${item}
+        --timings metrics/timings/crossfit_extra@${item}.json --no-progress
+      deps: ["${dataset.store}", "models/crossfit/${item}", "conf/model/${item}.yaml",
+          src/preempt/__init__.py, src/preempt/columns.py, src/preempt/config.py,
+          src/preempt/errors.py, src/preempt/io.py, src/preempt/outpaths.py,
+          src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
+          src/preempt/schema.py, src/preempt/timings.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/crossfit.py, src/preempt/stages/crossfit_extra.py,
+          src/preempt/training/__init__.py, src/preempt/training/crossfit.py,
+          src/preempt/training/data.py, src/preempt/training/epoch_log.py,
+          src/preempt/training/extra_data.py, src/preempt/training/fit.py,
+          src/preempt/training/module.py, src/preempt/training/zoo_params.py,
+          src/preempt/models, src/preempt/data/__init__.py, src/preempt/data/folds.py,
+          src/preempt/data/index.py, src/preempt/data/store.py]
+      params: [zoo.models, zoo.budgets, zoo.crossfit.folds, zoo.crossfit.seed,
+          zoo.crossfit.max_attempts, zoo.crossfit.budget, zoo.train, data.window,
+          data.sample_period_s, detect.recorded_experiment, seed]
+      outs: ["models/crossfit_extra/${item}",
+          {"models/.work/crossfit_extra/${item}": {persist: true}}]
 
-  # Issue 17's pretraining ablation (docs/crossfit.md): NAME's network fitted first on
-  # stage collect's simulated training attempts, its weights then starting every fold's
-  # fit of crossfit@NAME's folds; against crossfit@NAME, paired with the paper's rule.
+  # Issue 17's pretraining ablation: NAME fitted on collect's simulated attempts first,
+  # its weights starting every fold's fit of crossfit@NAME's folds.
   crossfit_pretrain:
     foreach: [khanna_fcn]
     do:
       cmd: preempt crossfit_pretrain ${item} --store ${dataset.store} --params params.yaml
-        --sim-raw data/sim/raw
-        --base-models models_crossfit/${item} --base-traces metrics/crossfit/${item}_oof.npz
-        --out models_crossfit_pretrain/${item} --traces metrics/crossfit_pretrain/${item}_oof.npz
-        --metrics metrics/crossfit_pretrain/${item}.json --work-dir checkpoints/crossfit_pretrain/${item}
-        --no-progress
-      deps:
-        - ${dataset.store}
-        - data/sim/raw
-        - models_crossfit/${item}
-        - metrics/crossfit/${item}_oof.npz
-        - conf/model/${item}.yaml
-        - src/preempt/__init__.py
-        - src/preempt/analysis/__init__.py
-        - src/preempt/analysis/bounds.py
-        - src/preempt/analysis/calibration.py
-        - src/preempt/analysis/downstream.py
-        - src/preempt/analysis/extra_data.py
-        - src/preempt/analysis/intervals.py
-        - src/preempt/analysis/measured.py
-        - src/preempt/analysis/oof.py
-        - src/preempt/analysis/policies.py
-        - src/preempt/analysis/replay.py
-        - src/preempt/analysis/select.py
-        - src/preempt/analysis/stopping.py
-        - src/preempt/analysis/timed_threshold.py
-        - src/preempt/analysis/zoo.py
-        - src/preempt/analysis/zoo_table.py
-        - src/preempt/columns.py
-        - src/preempt/config.py
-        - src/preempt/data/__init__.py
-        - src/preempt/data/contact.py
-        - src/preempt/data/episodes.py
-        - src/preempt/data/preprocess.py
-        - src/preempt/data/store.py
-        - src/preempt/data/validate.py
-        - src/preempt/detect/__init__.py
-        - src/preempt/detect/confusion.py
-        - src/preempt/detect/offline.py
-        - src/preempt/detect/rule.py
-        - src/preempt/detect/scorer.py
-        - src/preempt/errors.py
-        - src/preempt/io.py
-        - src/preempt/makespan/__init__.py
-        - src/preempt/makespan/formulas.py
-        - src/preempt/makespan/measured.py
-        - src/preempt/makespan/params.py
-        - src/preempt/models
-        - src/preempt/numfmt.py
-        - src/preempt/paths.py
-        - src/preempt/progress.py
-        - src/preempt/schema.py
-        - src/preempt/stages/__init__.py
-        - src/preempt/stages/crossfit.py
-        - src/preempt/stages/crossfit_extra.py
-        - src/preempt/stages/crossfit_pretrain.py
-        - src/preempt/training/__init__.py
-        - src/preempt/training/crossfit.py
-        - src/preempt/training/data.py
-        - src/preempt/training/epoch_log.py
-        - src/preempt/training/extra_data.py
-        - src/preempt/training/pretrain.py
-        - src/preempt/training/fit.py
-        - src/preempt/training/module.py
-        - src/preempt/training/zoo_params.py
-      params:
-        - zoo.models
-        - zoo.budgets
-        - zoo.crossfit
-        - zoo.train
-        - zoo.policies.bootstrap
-        - zoo.selection.seed
-        - zoo.max_attempts
-        - data.window
-        - data.experiments
-        - data.contact
-        - data.detector
-        - data.sample_period_s
-        - detect.threshold
-        - detect.inclusive
-        - detect.window
-        - detect.start
-        - detect.start_offset_samples
-        - detect.experiment
-        - stats.time_source
-        - seed
-      outs:
-        - models_crossfit_pretrain/${item}
-        - metrics/crossfit_pretrain/${item}_oof.npz
-        - checkpoints/crossfit_pretrain/${item}:
-            persist: true
-        - metrics/crossfit_pretrain/${item}.json:
-            cache: false
+        --sim-raw data/sim/raw --base-models models/crossfit/${item}
+        --out models/crossfit_pretrain/${item} --work-dir models/.work/crossfit_pretrain/${item}
+        --timings metrics/timings/crossfit_pretrain@${item}.json --no-progress
+      deps: ["${dataset.store}", data/sim/raw, "models/crossfit/${item}",
+          "conf/model/${item}.yaml", src/preempt/__init__.py, src/preempt/columns.py,
+          src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py,
+          src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/progress.py,
+          src/preempt/readers.py, src/preempt/schema.py, src/preempt/timings.py,
+          src/preempt/stages/__init__.py, src/preempt/stages/crossfit.py,
+          src/preempt/stages/crossfit_extra.py, src/preempt/stages/crossfit_pretrain.py,
+          src/preempt/training/__init__.py, src/preempt/training/crossfit.py,
+          src/preempt/training/data.py, src/preempt/training/epoch_log.py,
+          src/preempt/training/extra_data.py, src/preempt/training/fit.py,
+          src/preempt/training/module.py, src/preempt/training/pretrain.py,
+          src/preempt/training/zoo_params.py, src/preempt/models,
+          src/preempt/data/__init__.py, src/preempt/data/contact.py,
+          src/preempt/data/folds.py, src/preempt/data/index.py,
+          src/preempt/data/preprocess.py, src/preempt/data/store.py,
+          src/preempt/data/validate.py]
+      params: [zoo.models, zoo.budgets, zoo.crossfit.folds, zoo.crossfit.seed,
+          zoo.crossfit.max_attempts, zoo.crossfit.budget, zoo.train, data.window,
+          data.experiments, data.contact, data.detector, data.sample_period_s, seed]
+      outs: ["models/crossfit_pretrain/${item}",
+          {"models/.work/crossfit_pretrain/${item}": {persist: true}}]
 
+  # Each arm against the plain cross-fit, paired with the paper's rule (evaluation).
+  crossfit_extra_eval:
+    foreach: [khanna_fcn]
+    do:
+      cmd: preempt crossfit_extra_eval ${item} --store ${dataset.store} --params params.yaml
+        --base-models models/crossfit/${item} --base-traces metrics/crossfit/${item}_oof.npz
+        --models models/crossfit_extra/${item} --traces metrics/crossfit_extra/${item}_oof.npz
+        --metrics metrics/crossfit_extra/${item}.json
+      deps: ["${dataset.store}", "models/crossfit/${item}", "metrics/crossfit/${item}_oof.npz",
+          "models/crossfit_extra/${item}", src/preempt/__init__.py, src/preempt/analysis,
+          src/preempt/columns.py, src/preempt/config.py, src/preempt/data, src/preempt/detect,
+          src/preempt/errors.py, src/preempt/io.py, src/preempt/makespan, src/preempt/models,
+          src/preempt/numfmt.py, src/preempt/outpaths.py, src/preempt/paths.py,
+          src/preempt/readers.py, src/preempt/schema.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/crossfit_eval.py, src/preempt/stages/crossfit_extra_eval.py,
+          src/preempt/training]
+      params: [zoo, data.window, data.sample_period_s, detect, stats.time_source, seed]
+      outs: ["metrics/crossfit_extra/${item}_oof.npz",
+          {"metrics/crossfit_extra/${item}.json": {cache: false}}]
+
+  crossfit_pretrain_eval:
+    foreach: [khanna_fcn]
+    do:
+      cmd: preempt crossfit_pretrain_eval ${item} --store ${dataset.store} --params params.yaml
+        --base-models models/crossfit/${item} --base-traces metrics/crossfit/${item}_oof.npz
+        --models models/crossfit_pretrain/${item}
+        --traces metrics/crossfit_pretrain/${item}_oof.npz
+        --metrics metrics/crossfit_pretrain/${item}.json
+      deps: ["${dataset.store}", "models/crossfit/${item}", "metrics/crossfit/${item}_oof.npz",
+          "models/crossfit_pretrain/${item}", src/preempt/__init__.py, src/preempt/analysis,
+          src/preempt/columns.py, src/preempt/config.py, src/preempt/data, src/preempt/detect,
+          src/preempt/errors.py, src/preempt/io.py, src/preempt/makespan, src/preempt/models,
+          src/preempt/numfmt.py, src/preempt/outpaths.py, src/preempt/paths.py,
+          src/preempt/readers.py, src/preempt/schema.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/crossfit_eval.py, src/preempt/stages/crossfit_extra_eval.py,
+          src/preempt/stages/crossfit_pretrain_eval.py, src/preempt/training]
+      params: [zoo, data.window, data.sample_period_s, detect, stats.time_source, seed]
+      outs: ["metrics/crossfit_pretrain/${item}_oof.npz",
+          {"metrics/crossfit_pretrain/${item}.json": {cache: false}}]
+
+  # Every zoo model through one protocol, the cross-fits as NAME@ensemble / NAME@refit;
+  # the rules and the best detector chosen on training only.
   zoo:
-    cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models_zoo
-      --crossfit-dir models_crossfit --crossfit-traces metrics/crossfit
-      --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json --table metrics/zoo.csv --curves metrics/zoo_curves.json
-      --no-progress
-    deps:
-      - ${dataset.store}
-      - models_zoo/paper_fcn
-      - models_zoo/khanna_fcn
-      - models_zoo/gru
-      - models_zoo/transformer
-      - models_zoo/minirocket
-      - models_crossfit/paper_fcn
-      - models_crossfit/khanna_fcn
-      - models_crossfit/gru
-      - models_crossfit/transformer
-      - models_crossfit/minirocket
-      - metrics/crossfit/paper_fcn_oof.npz
-      - metrics/crossfit/khanna_fcn_oof.npz
-      - metrics/crossfit/gru_oof.npz
-      - metrics/crossfit/transformer_oof.npz
-      - metrics/crossfit/minirocket_oof.npz
-      - conf/model
-      - metrics/experiment_stats.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/zoo.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/bounds.py
-      - src/preempt/analysis/calibration.py
-      - src/preempt/analysis/downstream.py
-      - src/preempt/analysis/intervals.py
-      - src/preempt/analysis/measured.py
-      - src/preempt/analysis/oof.py
-      - src/preempt/analysis/policies.py
-      - src/preempt/analysis/replay.py
-      - src/preempt/analysis/select.py
-      - src/preempt/analysis/stopping.py
-      - src/preempt/analysis/timed_threshold.py
-      - src/preempt/analysis/zoo.py
-      - src/preempt/analysis/zoo_table.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - src/preempt/models
-      - src/preempt/training/__init__.py
-      - src/preempt/training/crossfit.py
-      - src/preempt/training/data.py
-      - src/preempt/training/epoch_log.py
-      - src/preempt/training/fit.py
-      - src/preempt/training/module.py
-      - src/preempt/training/zoo_params.py
-    params:
-      - zoo
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-      - seed
-    outs:
-      - metrics/zoo.csv:
-          cache: false
-      - metrics/zoo_curves.json:
-          cache: false
-      - metrics/zoo.json:
-          cache: false
+    cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models/zoo_train
+      --crossfit-dir models/crossfit --crossfit-traces metrics/crossfit
+      --experiment-stats metrics/experiment_stats.json --out metrics/zoo.json
+      --table metrics/zoo.csv --curves metrics/zoo_curves.json
+      --timings metrics/timings/zoo.json --no-progress
+    deps: ["${dataset.store}", models/zoo_train/paper_fcn, models/zoo_train/khanna_fcn,
+        models/zoo_train/gru, models/zoo_train/transformer, models/zoo_train/minirocket,
+        models/crossfit/paper_fcn, models/crossfit/khanna_fcn, models/crossfit/gru,
+        models/crossfit/transformer, models/crossfit/minirocket,
+        metrics/crossfit/paper_fcn_oof.npz, metrics/crossfit/khanna_fcn_oof.npz,
+        metrics/crossfit/gru_oof.npz, metrics/crossfit/transformer_oof.npz,
+        metrics/crossfit/minirocket_oof.npz, conf/model, metrics/experiment_stats.json,
+        src/preempt/__init__.py, src/preempt/analysis, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/data, src/preempt/detect, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/makespan, src/preempt/models, src/preempt/numfmt.py,
+        src/preempt/outpaths.py, src/preempt/paths.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/stages/__init__.py, src/preempt/stages/zoo.py,
+        src/preempt/timings.py, src/preempt/training]
+    params: [zoo, detect, data.window, data.sample_period_s, stats.time_source, seed]
+    outs: [{metrics/zoo.csv: {cache: false}}, {metrics/zoo_curves.json: {cache: false}},
+        {metrics/zoo.json: {cache: false}}]
 
   sim_calibration:
     cmd: preempt sim_calibration --params params.yaml --out metrics/sim
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/sim/__init__.py
-      - src/preempt/sim/attempt.py
-      - src/preempt/sim/calibrate.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/render.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/sim/states.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/sim_calibration.py
-    params:
-      - sim
-      - seed
-    outs:
-      - metrics/sim/calibration.csv:
-          cache: false
-      - metrics/sim/calibration.json:
-          cache: false
+    deps: [src/preempt/__init__.py, src/preempt/bt/__init__.py,
+        src/preempt/bt/behaviours.py, src/preempt/bt/expression.py, src/preempt/bt/fake.py,
+        src/preempt/bt/robot.py, src/preempt/bt/runner.py, src/preempt/bt/tree.py,
+        src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/paths.py, src/preempt/progress.py,
+        src/preempt/schema.py, src/preempt/sim/__init__.py, src/preempt/sim/attempt.py,
+        src/preempt/sim/calibrate.py, src/preempt/sim/config.py, src/preempt/sim/render.py,
+        src/preempt/sim/robot.py, src/preempt/sim/scene.py, src/preempt/sim/sensor.py,
+        src/preempt/sim/states.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/sim_calibration.py]
+    params: [sim, seed]
+    outs: [{metrics/sim/calibration.csv: {cache: false}},
+        {metrics/sim/calibration.json: {cache: false}}]
 
-  # Simulated attempts of the behaviour tree in the dataset's layout (sizes in
-  # sim.collect; the manifest data/sim/raw/collect.json lists every attempt).
+  # Simulated attempts of the behaviour tree in the dataset's layout (sim.collect).
   collect:
     cmd: preempt collect --params params.yaml --out data/sim/raw --summary metrics/sim/collect.json
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/contact.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/incremental.py
-      - src/preempt/detect/online.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/log.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/sim/__init__.py
-      - src/preempt/sim/collect.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/detector.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/numfmt.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/arguments.py
-      - src/preempt/stages/collect.py
-    params:
-      - sim.timestep
-      - sim.lateral_sd
-      - sim.geometry
-      - sim.drive
-      - sim.sensor
-      - sim.skill
-      - sim.collect
-      - data.experiments
-    outs:
-      - data/sim/raw
-      - metrics/sim/collect.json:
-          cache: false
+    deps: [src/preempt/__init__.py, src/preempt/bt/__init__.py,
+        src/preempt/bt/behaviours.py, src/preempt/bt/expression.py, src/preempt/bt/fake.py,
+        src/preempt/bt/robot.py, src/preempt/bt/runner.py, src/preempt/bt/tree.py,
+        src/preempt/columns.py, src/preempt/config.py, src/preempt/data/__init__.py,
+        src/preempt/data/contact.py, src/preempt/detect/__init__.py,
+        src/preempt/detect/incremental.py, src/preempt/detect/online.py,
+        src/preempt/detect/rule.py, src/preempt/detect/scorer.py, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/log.py, src/preempt/models, src/preempt/paths.py,
+        src/preempt/progress.py, src/preempt/schema.py, src/preempt/sim/__init__.py,
+        src/preempt/sim/collect.py, src/preempt/sim/config.py, src/preempt/sim/detector.py,
+        src/preempt/sim/robot.py, src/preempt/sim/scene.py, src/preempt/sim/sensor.py,
+        src/preempt/numfmt.py, src/preempt/stages/__init__.py,
+        src/preempt/stages/arguments.py, src/preempt/stages/collect.py]
+    params: [sim.timestep, sim.lateral_sd, sim.geometry, sim.drive, sim.sensor, sim.skill,
+        sim.collect, data.experiments]
+    outs: [data/sim/raw, {metrics/sim/collect.json: {cache: false}}]
 
-  # The paper's validation in simulation: a detector trained on collect's training
-  # attempts, then reactive and preemptive episodes live; Eq. 9 / Eq. 1 against them.
-  # The preemptive episodes also go to data/sim/preemptive_raw in the dataset's layout
-  # (with the detector-output column): `-S dataset=sim` reads them as the preemptive
-  # verification experiment.
+  # The paper's validation in simulation: a detector trained on collect's attempts, then
+  # both policies live (the preemptive episodes also as data/sim/preemptive_raw).
   sim_closed_loop:
     cmd: preempt sim_closed_loop --params params.yaml --raw data/sim/raw
       --model-dir data/sim/detector --out metrics/sim/closed_loop.json
+      --timings metrics/timings/sim_closed_loop.json
       --episodes metrics/sim/closed_loop_episodes.csv
       --attempts metrics/sim/closed_loop_attempts.csv --preemptive-raw data/sim/preemptive_raw
-    deps:
-      - data/sim/raw
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/contact.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/preprocess.py
-      - src/preempt/data/store.py
-      - src/preempt/data/validate.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/incremental.py
-      - src/preempt/detect/online.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/paths.py
-      - src/preempt/progress.py
-      - src/preempt/schema.py
-      - src/preempt/sim/__init__.py
-      - src/preempt/sim/closed_loop.py
-      - src/preempt/sim/collect.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/detector.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/sim_closed_loop.py
-      - src/preempt/training/__init__.py
-      - src/preempt/training/data.py
-      - src/preempt/training/epoch_log.py
-      - src/preempt/training/fit.py
-      - src/preempt/training/module.py
-    params:
-      - sim     # its detector's own model and training: sim.closed_loop.model / .train
-      - detect
-      - data.window
-      - data.contact
-      - data.experiments
-      - seed
-    outs:
-      - data/sim/detector
-      - data/sim/preemptive_raw
-      - metrics/sim/closed_loop_episodes.csv:
-          cache: false
-      - metrics/sim/closed_loop_attempts.csv:
-          cache: false
-      - metrics/sim/closed_loop.json:
-          cache: false
+    deps: [data/sim/raw, src/preempt/__init__.py, src/preempt/bt/__init__.py,
+        src/preempt/bt/behaviours.py, src/preempt/bt/expression.py, src/preempt/bt/fake.py,
+        src/preempt/bt/robot.py, src/preempt/bt/runner.py, src/preempt/bt/tree.py,
+        src/preempt/columns.py, src/preempt/config.py, src/preempt/data/__init__.py,
+        src/preempt/data/contact.py, src/preempt/data/episodes.py,
+        src/preempt/data/index.py, src/preempt/data/preprocess.py,
+        src/preempt/data/store.py, src/preempt/data/validate.py,
+        src/preempt/detect/__init__.py, src/preempt/detect/confusion.py,
+        src/preempt/detect/incremental.py, src/preempt/detect/online.py,
+        src/preempt/detect/rule.py, src/preempt/detect/scorer.py, src/preempt/errors.py,
+        src/preempt/io.py, src/preempt/makespan/__init__.py,
+        src/preempt/makespan/formulas.py, src/preempt/makespan/measured.py,
+        src/preempt/makespan/params.py, src/preempt/numfmt.py, src/preempt/models,
+        src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
+        src/preempt/schema.py, src/preempt/sim/__init__.py, src/preempt/sim/closed_loop.py,
+        src/preempt/sim/collect.py, src/preempt/sim/config.py, src/preempt/sim/detector.py,
+        src/preempt/sim/robot.py, src/preempt/sim/scene.py, src/preempt/sim/sensor.py,
+        src/preempt/stages/__init__.py, src/preempt/stages/sim_closed_loop.py,
+        src/preempt/timings.py, src/preempt/training/__init__.py,
+        src/preempt/training/data.py, src/preempt/training/epoch_log.py,
+        src/preempt/training/fit.py, src/preempt/training/module.py]
+    # its detector's own model and training: sim.closed_loop.model / .train
+    params: [sim, detect, data.window, data.contact, data.experiments, seed]
+    outs: [data/sim/detector, data/sim/preemptive_raw,
+        {metrics/sim/closed_loop_episodes.csv: {cache: false}},
+        {metrics/sim/closed_loop_attempts.csv: {cache: false}},
+        {metrics/sim/closed_loop.json: {cache: false}}]
 
   report:
     cmd: preempt report --input experiment_stats=metrics/experiment_stats.json
@@ -967,908 +425,175 @@ stages:
       --params params.yaml
       --json paper_figures/results.json --md paper_figures/results.md
       --metrics paper_figures/metrics.json --headline paper_figures/headline.json
-    deps:
-      - metrics/experiment_stats.json
-      - metrics/ablation/summary.json
-      - metrics/ablation/comparison.json
-      - metrics/makespan.json
-      - metrics/detect.json
-      - metrics/zoo.json
-      - metrics/sim/calibration.json
-      - metrics/sim/closed_loop.json
-      - metrics/crossfit/paper_fcn.json
-      - metrics/crossfit/khanna_fcn.json
-      - metrics/crossfit/gru.json
-      - metrics/crossfit/transformer.json
-      - metrics/crossfit/minirocket.json
-      - metrics/crossfit_extra/khanna_fcn.json
-      - metrics/crossfit_pretrain/khanna_fcn.json
-      - src/preempt/__init__.py
-      - src/preempt/config.py
-      - src/preempt/errors.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/report.py
-      - src/preempt/report
-      - src/preempt/paper.py
-      # the zoo's table rows (preempt.analysis.zoo_table), the outcome names
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/zoo_table.py
-      - src/preempt/columns.py
-      # row fcn_parameters: the paper's FCN built by the model registry, as train builds it
-      - conf/model/paper_fcn.yaml
-      - src/preempt/models
-      # the ablation's arm table (preempt.training.aggregate.to_markdown)
-      - src/preempt/training/__init__.py
-      - src/preempt/training/aggregate.py
-      # the makespan section's derived forms as text (preempt.makespan.derive.as_text)
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/derive.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/solver.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/numfmt.py
-    params:
-      - data.window
-      - ablation.name
-      - ablation.max_attempts
-      - ablation.val_fraction
-      - ablation.stream.max_epochs
-      - ablation.windows.max_epochs
-      - sim.lateral_sd
-      # the cross-fit section: whether its fold models are CI-sized stand-ins
-      - zoo.crossfit.budget
-    # the project's one metrics file: the paper's headline numbers (preempt.report.rows.HEADLINE),
-    # so that `dvc metrics show` and `dvc exp show` fit in a terminal; every other number is
-    # an output (metrics.json: every row; results.md: the table)
-    metrics:
-      - paper_figures/headline.json:
-          cache: false
-    outs:
-      - paper_figures/results.md:
-          cache: false
-      - paper_figures/results.json:
-          cache: false
-      - paper_figures/metrics.json:
-          cache: false
+    deps: [metrics/experiment_stats.json, metrics/ablation/summary.json,
+        metrics/ablation/comparison.json, metrics/makespan.json, metrics/detect.json,
+        metrics/zoo.json, metrics/sim/calibration.json, metrics/sim/closed_loop.json,
+        metrics/crossfit/paper_fcn.json, metrics/crossfit/khanna_fcn.json,
+        metrics/crossfit/gru.json, metrics/crossfit/transformer.json,
+        metrics/crossfit/minirocket.json, metrics/crossfit_extra/khanna_fcn.json,
+        metrics/crossfit_pretrain/khanna_fcn.json, conf/model/paper_fcn.yaml,
+        src/preempt/__init__.py, src/preempt/analysis, src/preempt/columns.py,
+        src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py,
+        src/preempt/makespan, src/preempt/models, src/preempt/numfmt.py,
+        src/preempt/outpaths.py, src/preempt/paper.py, src/preempt/paths.py,
+        src/preempt/readers.py, src/preempt/report, src/preempt/schema.py,
+        src/preempt/stages/__init__.py, src/preempt/stages/report.py, src/preempt/training]
+    params: [data.window, ablation.name, ablation.max_attempts, ablation.val_fraction,
+        ablation.stream.max_epochs, ablation.windows.max_epochs, sim.lateral_sd,
+        zoo.crossfit.budget]
+    # the headline numbers only, so that `dvc metrics show` fits in a terminal
+    metrics: [{paper_figures/headline.json: {cache: false}}]
+    outs: [{paper_figures/results.md: {cache: false}},
+        {paper_figures/results.json: {cache: false}},
+        {paper_figures/metrics.json: {cache: false}}]
 
-  # Paper figures: one stage per figure, named after it, each depending on exactly the
-  # files, params and code it reads (formats and palette in params `figures`); outputs
-  # are committed. Generated from preempt.figures.registry: edit the registry, then run
-  # `preempt figure_stages --dvc dvc.yaml --params params.yaml` (decision 0003).
+  # Paper figures, one stage each: its files and params, and src/preempt as one folder
+  # (decision 0041); edit preempt.figures.registry, then `preempt figure_stages`.
   # ---- figure stages: generated from preempt.figures.registry by `preempt figure_stages` ----
-
   fig1_sequence:
     cmd: preempt figure fig1_sequence --out paper_figures/fig1_sequence --params params.yaml
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/sequence.py
-      - src/preempt/figures/sim_view.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/sim/__init__.py
-      - src/preempt/sim/attempt.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/render.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/sim/states.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - sim
-      - seed
-    outs:
-      - paper_figures/fig1_sequence.png:
-          cache: false
-      - paper_figures/fig1_sequence.pdf:
-          cache: false
-
+    deps: [src/preempt]
+    params: [figures, sim, seed]
+    outs: [{paper_figures/fig1_sequence.png: {cache: false}},
+      {paper_figures/fig1_sequence.pdf: {cache: false}}]
   fig2a_mdp_reactive:
     cmd: preempt figure fig2a_mdp_reactive --out paper_figures/fig2a_mdp_reactive
       --params params.yaml --input makespan=metrics/makespan.json
-    deps:
-      - metrics/makespan.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/chains.py
-      - src/preempt/figures/graph.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paper.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig2a_mdp_reactive.dot:
-          cache: false
-      - paper_figures/fig2a_mdp_reactive.png:
-          cache: false
-      - paper_figures/fig2a_mdp_reactive.pdf:
-          cache: false
-
+    deps: [metrics/makespan.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig2a_mdp_reactive.dot: {cache: false}},
+      {paper_figures/fig2a_mdp_reactive.png: {cache: false}},
+      {paper_figures/fig2a_mdp_reactive.pdf: {cache: false}}]
   fig2b_mdp_preemptive:
     cmd: preempt figure fig2b_mdp_preemptive --out paper_figures/fig2b_mdp_preemptive
       --params params.yaml --input makespan=metrics/makespan.json
-    deps:
-      - metrics/makespan.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/chains.py
-      - src/preempt/figures/graph.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paper.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig2b_mdp_preemptive.dot:
-          cache: false
-      - paper_figures/fig2b_mdp_preemptive.png:
-          cache: false
-      - paper_figures/fig2b_mdp_preemptive.pdf:
-          cache: false
-
+    deps: [metrics/makespan.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig2b_mdp_preemptive.dot: {cache: false}},
+      {paper_figures/fig2b_mdp_preemptive.png: {cache: false}},
+      {paper_figures/fig2b_mdp_preemptive.pdf: {cache: false}}]
   fig2c_timeline:
     cmd: preempt figure fig2c_timeline --out paper_figures/fig2c_timeline --params params.yaml
       --input store=${dataset.store} --input decisions=metrics/detect_decisions.csv
-    deps:
-      - ${dataset.store}
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/replay.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/rule.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/episodes.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/timeline.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - stats.time_source
-      - stats.sd_ddof
-      - data.sample_period_s
-    outs:
-      - paper_figures/fig2c_timeline.png:
-          cache: false
-      - paper_figures/fig2c_timeline.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", metrics/detect_decisions.csv, src/preempt]
+    params: [figures, stats.time_source, stats.sd_ddof, data.sample_period_s]
+    outs: [{paper_figures/fig2c_timeline.png: {cache: false}},
+      {paper_figures/fig2c_timeline.pdf: {cache: false}}]
   fig2d_timing_confusion:
     cmd: preempt figure fig2d_timing_confusion --out paper_figures/fig2d_timing_confusion
       --params params.yaml --input detect=metrics/detect.json
       --input decisions=metrics/detect_decisions.csv
-    deps:
-      - metrics/detect.json
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/rule.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/timing_confusion.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig2d_timing_confusion.png:
-          cache: false
-      - paper_figures/fig2d_timing_confusion.pdf:
-          cache: false
-
+    deps: [metrics/detect.json, metrics/detect_decisions.csv, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig2d_timing_confusion.png: {cache: false}},
+      {paper_figures/fig2d_timing_confusion.pdf: {cache: false}}]
   fig3a_mjp_reactive:
     cmd: preempt figure fig3a_mjp_reactive --out paper_figures/fig3a_mjp_reactive
       --params params.yaml --input makespan=metrics/makespan.json
-    deps:
-      - metrics/makespan.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/chains.py
-      - src/preempt/figures/graph.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paper.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig3a_mjp_reactive.dot:
-          cache: false
-      - paper_figures/fig3a_mjp_reactive.png:
-          cache: false
-      - paper_figures/fig3a_mjp_reactive.pdf:
-          cache: false
-
+    deps: [metrics/makespan.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig3a_mjp_reactive.dot: {cache: false}},
+      {paper_figures/fig3a_mjp_reactive.png: {cache: false}},
+      {paper_figures/fig3a_mjp_reactive.pdf: {cache: false}}]
   fig3b_mjp_preemptive:
     cmd: preempt figure fig3b_mjp_preemptive --out paper_figures/fig3b_mjp_preemptive
       --params params.yaml --input makespan=metrics/makespan.json
-    deps:
-      - metrics/makespan.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/chains.py
-      - src/preempt/figures/graph.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paper.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig3b_mjp_preemptive.dot:
-          cache: false
-      - paper_figures/fig3b_mjp_preemptive.png:
-          cache: false
-      - paper_figures/fig3b_mjp_preemptive.pdf:
-          cache: false
-
+    deps: [metrics/makespan.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig3b_mjp_preemptive.dot: {cache: false}},
+      {paper_figures/fig3b_mjp_preemptive.png: {cache: false}},
+      {paper_figures/fig3b_mjp_preemptive.pdf: {cache: false}}]
   fig4a_setup:
     cmd: preempt figure fig4a_setup --out paper_figures/fig4a_setup --params params.yaml
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/sequence.py
-      - src/preempt/figures/setup.py
-      - src/preempt/figures/sim_view.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/sim/__init__.py
-      - src/preempt/sim/attempt.py
-      - src/preempt/sim/config.py
-      - src/preempt/sim/render.py
-      - src/preempt/sim/robot.py
-      - src/preempt/sim/scene.py
-      - src/preempt/sim/sensor.py
-      - src/preempt/sim/states.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - sim
-      - seed
-    outs:
-      - paper_figures/fig4a_setup.png:
-          cache: false
-      - paper_figures/fig4a_setup.pdf:
-          cache: false
-
+    deps: [src/preempt]
+    params: [figures, sim, seed]
+    outs: [{paper_figures/fig4a_setup.png: {cache: false}},
+      {paper_figures/fig4a_setup.pdf: {cache: false}}]
   fig4b_network:
     cmd: preempt figure fig4b_network --out paper_figures/fig4b_network --params params.yaml
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/network.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - model
-      - data.window
-    outs:
-      - paper_figures/fig4b_network.png:
-          cache: false
-      - paper_figures/fig4b_network.pdf:
-          cache: false
-
+    deps: [src/preempt]
+    params: [figures, model, data.window]
+    outs: [{paper_figures/fig4b_network.png: {cache: false}},
+      {paper_figures/fig4b_network.pdf: {cache: false}}]
   fig4c_behavior_tree:
     cmd: preempt figure fig4c_behavior_tree --out paper_figures/fig4c_behavior_tree
       --params params.yaml
-    deps:
-      - src/preempt/__init__.py
-      - src/preempt/bt/__init__.py
-      - src/preempt/bt/behaviours.py
-      - src/preempt/bt/expression.py
-      - src/preempt/bt/fake.py
-      - src/preempt/bt/render.py
-      - src/preempt/bt/robot.py
-      - src/preempt/bt/runner.py
-      - src/preempt/bt/tree.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/behavior_tree.py
-      - src/preempt/figures/graph.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig4c_behavior_tree.dot:
-          cache: false
-      - paper_figures/fig4c_behavior_tree.png:
-          cache: false
-      - paper_figures/fig4c_behavior_tree.pdf:
-          cache: false
-
+    deps: [src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig4c_behavior_tree.dot: {cache: false}},
+      {paper_figures/fig4c_behavior_tree.png: {cache: false}},
+      {paper_figures/fig4c_behavior_tree.pdf: {cache: false}}]
   fig5a_unclassified:
     cmd: preempt figure fig5a_unclassified --out paper_figures/fig5a_unclassified
-      --params params.yaml --input store=${dataset.store} --input model=models
+      --params params.yaml --input store=${dataset.store} --input model=models/train
       --input decisions=metrics/detect_decisions.csv
-    deps:
-      - ${dataset.store}
-      - models
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-    outs:
-      - paper_figures/fig5a_unclassified.png:
-          cache: false
-      - paper_figures/fig5a_unclassified.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", models/train, metrics/detect_decisions.csv, src/preempt]
+    params: [figures, detect, data.window, data.sample_period_s, stats.time_source]
+    outs: [{paper_figures/fig5a_unclassified.png: {cache: false}},
+      {paper_figures/fig5a_unclassified.pdf: {cache: false}}]
   fig5b_true_negative:
     cmd: preempt figure fig5b_true_negative --out paper_figures/fig5b_true_negative
-      --params params.yaml --input store=${dataset.store} --input model=models
+      --params params.yaml --input store=${dataset.store} --input model=models/train
       --input decisions=metrics/detect_decisions.csv
-    deps:
-      - ${dataset.store}
-      - models
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-    outs:
-      - paper_figures/fig5b_true_negative.png:
-          cache: false
-      - paper_figures/fig5b_true_negative.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", models/train, metrics/detect_decisions.csv, src/preempt]
+    params: [figures, detect, data.window, data.sample_period_s, stats.time_source]
+    outs: [{paper_figures/fig5b_true_negative.png: {cache: false}},
+      {paper_figures/fig5b_true_negative.pdf: {cache: false}}]
   fig5c_false_positive:
     cmd: preempt figure fig5c_false_positive --out paper_figures/fig5c_false_positive
-      --params params.yaml --input store=${dataset.store} --input model=models
+      --params params.yaml --input store=${dataset.store} --input model=models/train
       --input decisions=metrics/detect_decisions.csv
-    deps:
-      - ${dataset.store}
-      - models
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-    outs:
-      - paper_figures/fig5c_false_positive.png:
-          cache: false
-      - paper_figures/fig5c_false_positive.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", models/train, metrics/detect_decisions.csv, src/preempt]
+    params: [figures, detect, data.window, data.sample_period_s, stats.time_source]
+    outs: [{paper_figures/fig5c_false_positive.png: {cache: false}},
+      {paper_figures/fig5c_false_positive.pdf: {cache: false}}]
   fig5abc_detector_traces:
     cmd: preempt figure fig5abc_detector_traces --out paper_figures/fig5abc_detector_traces
       --params params.yaml --input store=${dataset.store}
-    deps:
-      - ${dataset.store}
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - data.detector.decision_threshold
-    outs:
-      - paper_figures/fig5abc_detector_traces.png:
-          cache: false
-      - paper_figures/fig5abc_detector_traces.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", src/preempt]
+    params: [figures, data.detector.decision_threshold]
+    outs: [{paper_figures/fig5abc_detector_traces.png: {cache: false}},
+      {paper_figures/fig5abc_detector_traces.pdf: {cache: false}}]
   fig5d_makespan_histogram:
     cmd: preempt figure fig5d_makespan_histogram --out paper_figures/fig5d_makespan_histogram
       --params params.yaml --input store=${dataset.store}
       --input stats=metrics/experiment_stats.json
-    deps:
-      - ${dataset.store}
-      - metrics/experiment_stats.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/episodes.py
-      - src/preempt/figures/histogram.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - stats.time_source
-      - stats.sd_ddof
-      - data.sample_period_s
-    outs:
-      - paper_figures/fig5d_makespan_histogram.png:
-          cache: false
-      - paper_figures/fig5d_makespan_histogram.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", metrics/experiment_stats.json, src/preempt]
+    params: [figures, stats.time_source, stats.sd_ddof, data.sample_period_s]
+    outs: [{paper_figures/fig5d_makespan_histogram.png: {cache: false}},
+      {paper_figures/fig5d_makespan_histogram.pdf: {cache: false}}]
   fig6_sweep:
     cmd: preempt figure fig6_sweep --out paper_figures/fig6_sweep --params params.yaml
       --input sweep=metrics/makespan_sweep.csv --input stats=metrics/experiment_stats.json
-    deps:
-      - metrics/makespan_sweep.csv
-      - metrics/experiment_stats.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/sweep.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/chains.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/makespan/regime.py
-      - src/preempt/makespan/spec.py
-      - src/preempt/makespan/sweep.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig6_sweep.png:
-          cache: false
-      - paper_figures/fig6_sweep.pdf:
-          cache: false
-
+    deps: [metrics/makespan_sweep.csv, metrics/experiment_stats.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig6_sweep.png: {cache: false}},
+      {paper_figures/fig6_sweep.pdf: {cache: false}}]
   fig_training_curves:
     cmd: preempt figure fig_training_curves --out paper_figures/fig_training_curves
       --params params.yaml --input plots=metrics/train_live/plots/metrics
       --input train=metrics/train.json
-    deps:
-      - metrics/train_live/plots/metrics
-      - metrics/train.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/training_curves.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - train.monitor
-    outs:
-      - paper_figures/fig_training_curves.png:
-          cache: false
-      - paper_figures/fig_training_curves.pdf:
-          cache: false
-
+    deps: [metrics/train_live/plots/metrics, metrics/train.json, src/preempt]
+    params: [figures, train.monitor]
+    outs: [{paper_figures/fig_training_curves.png: {cache: false}},
+      {paper_figures/fig_training_curves.pdf: {cache: false}}]
   fig_ablation:
     cmd: preempt figure fig_ablation --out paper_figures/fig_ablation --params params.yaml
       --input summary=metrics/ablation/summary.json
       --input comparison=metrics/ablation/comparison.json
-    deps:
-      - metrics/ablation/summary.json
-      - metrics/ablation/comparison.json
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/experiment_stats.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/ablation.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/uncertainty.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-      - src/preempt/vocabulary.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_ablation.png:
-          cache: false
-      - paper_figures/fig_ablation.pdf:
-          cache: false
-
+    deps: [metrics/ablation/summary.json, metrics/ablation/comparison.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig_ablation.png: {cache: false}},
+      {paper_figures/fig_ablation.pdf: {cache: false}}]
   fig_threshold:
     cmd: preempt figure fig_threshold --out paper_figures/fig_threshold --params params.yaml
       --input curves=metrics/zoo_curves.json --input zoo=metrics/zoo.json
       --input stats=metrics/experiment_stats.json --input detect=metrics/detect.json
-    deps:
-      - metrics/zoo_curves.json
-      - metrics/zoo.json
-      - metrics/experiment_stats.json
-      - metrics/detect.json
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/experiment_stats.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/threshold.py
-      - src/preempt/figures/uncertainty.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-      - src/preempt/vocabulary.py
-    params:
-      - figures
-      - data.sample_period_s
-    outs:
-      - paper_figures/fig_threshold.png:
-          cache: false
-      - paper_figures/fig_threshold.pdf:
-          cache: false
-
+    deps: [metrics/zoo_curves.json, metrics/zoo.json, metrics/experiment_stats.json,
+      metrics/detect.json, src/preempt]
+    params: [figures, data.sample_period_s]
+    outs: [{paper_figures/fig_threshold.png: {cache: false}},
+      {paper_figures/fig_threshold.pdf: {cache: false}}]
   fig_calibration:
     cmd: preempt figure fig_calibration --out paper_figures/fig_calibration --params params.yaml
       --input crossfit=metrics/crossfit/paper_fcn.json
@@ -1876,282 +601,60 @@ stages:
       --input crossfit_gru=metrics/crossfit/gru.json
       --input crossfit_transformer=metrics/crossfit/transformer.json
       --input crossfit_minirocket=metrics/crossfit/minirocket.json
-    deps:
-      - metrics/crossfit/paper_fcn.json
-      - metrics/crossfit/khanna_fcn.json
-      - metrics/crossfit/gru.json
-      - metrics/crossfit/transformer.json
-      - metrics/crossfit/minirocket.json
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/experiment_stats.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/calibration.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/uncertainty.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-      - src/preempt/vocabulary.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_calibration.png:
-          cache: false
-      - paper_figures/fig_calibration.pdf:
-          cache: false
-
+    deps: [metrics/crossfit/paper_fcn.json, metrics/crossfit/khanna_fcn.json,
+      metrics/crossfit/gru.json, metrics/crossfit/transformer.json,
+      metrics/crossfit/minirocket.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig_calibration.png: {cache: false}},
+      {paper_figures/fig_calibration.pdf: {cache: false}}]
   fig_model_vs_experiment:
     cmd: preempt figure fig_model_vs_experiment --out paper_figures/fig_model_vs_experiment
       --params params.yaml --input detect=metrics/detect.json
-    deps:
-      - metrics/detect.json
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/model_vs_experiment.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_model_vs_experiment.png:
-          cache: false
-      - paper_figures/fig_model_vs_experiment.pdf:
-          cache: false
-
+    deps: [metrics/detect.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig_model_vs_experiment.png: {cache: false}},
+      {paper_figures/fig_model_vs_experiment.pdf: {cache: false}}]
   fig_eq1_erratum:
     cmd: preempt figure fig_eq1_erratum --out paper_figures/fig_eq1_erratum --params params.yaml
       --input sweep=metrics/makespan_sweep.csv
-    deps:
-      - metrics/makespan_sweep.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/erratum.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-    outs:
-      - paper_figures/fig_eq1_erratum.png:
-          cache: false
-      - paper_figures/fig_eq1_erratum.pdf:
-          cache: false
-
+    deps: [metrics/makespan_sweep.csv, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig_eq1_erratum.png: {cache: false}},
+      {paper_figures/fig_eq1_erratum.pdf: {cache: false}}]
   fig_trajectories:
     cmd: preempt figure fig_trajectories --out paper_figures/fig_trajectories
-      --params params.yaml --input store=${dataset.store} --input model=models
+      --params params.yaml --input store=${dataset.store} --input model=models/train
       --input decisions=metrics/detect_decisions.csv
-    deps:
-      - ${dataset.store}
-      - models
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/trajectories.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/detect/__init__.py
-      - src/preempt/detect/confusion.py
-      - src/preempt/detect/offline.py
-      - src/preempt/detect/rule.py
-      - src/preempt/detect/scorer.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/detector_traces.py
-      - src/preempt/figures/exemplars.py
-      - src/preempt/figures/our_traces.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/trajectories.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/measured.py
-      - src/preempt/makespan/params.py
-      - src/preempt/models/__init__.py
-      - src/preempt/models/arguments.py
-      - src/preempt/models/base.py
-      - src/preempt/models/fcn.py
-      - src/preempt/models/recurrent.py
-      - src/preempt/models/registry.py
-      - src/preempt/models/rocket.py
-      - src/preempt/models/transformer.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - detect
-      - data.window
-      - data.sample_period_s
-      - stats.time_source
-      - data.detector.decision_threshold
-    outs:
-      - paper_figures/fig_trajectories.png:
-          cache: false
-      - paper_figures/fig_trajectories.pdf:
-          cache: false
-
+    deps: ["${dataset.store}", models/train, metrics/detect_decisions.csv, src/preempt]
+    params: [figures, detect, data.window, data.sample_period_s, stats.time_source,
+      data.detector.decision_threshold]
+    outs: [{paper_figures/fig_trajectories.png: {cache: false}},
+      {paper_figures/fig_trajectories.pdf: {cache: false}}]
   fig_adoption_decision:
     cmd: preempt figure fig_adoption_decision --out paper_figures/fig_adoption_decision
       --params params.yaml --input decisions=metrics/detect_decisions.csv
-    deps:
-      - metrics/detect_decisions.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/adoption.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/makespan/__init__.py
-      - src/preempt/makespan/decision.py
-      - src/preempt/makespan/formulas.py
-      - src/preempt/makespan/params.py
-      - src/preempt/numfmt.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - seed
-    outs:
-      - paper_figures/fig_adoption_decision.png:
-          cache: false
-      - paper_figures/fig_adoption_decision.pdf:
-          cache: false
-
+    deps: [metrics/detect_decisions.csv, src/preempt]
+    params: [figures, seed]
+    outs: [{paper_figures/fig_adoption_decision.png: {cache: false}},
+      {paper_figures/fig_adoption_decision.pdf: {cache: false}}]
   fig_sim_calibration:
     cmd: preempt figure fig_sim_calibration --out paper_figures/fig_sim_calibration
       --params params.yaml --input calibration=metrics/sim/calibration.json
       --input table=metrics/sim/calibration.csv
-    deps:
-      - metrics/sim/calibration.json
-      - metrics/sim/calibration.csv
-      - src/preempt/__init__.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/sim_calibration.py
-      - src/preempt/figures/style.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paper.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - sim.lateral_sd
-    outs:
-      - paper_figures/fig_sim_calibration.png:
-          cache: false
-      - paper_figures/fig_sim_calibration.pdf:
-          cache: false
-
+    deps: [metrics/sim/calibration.json, metrics/sim/calibration.csv, src/preempt]
+    params: [figures, sim.lateral_sd]
+    outs: [{paper_figures/fig_sim_calibration.png: {cache: false}},
+      {paper_figures/fig_sim_calibration.pdf: {cache: false}}]
   fig_sim_closed_loop:
     cmd: preempt figure fig_sim_closed_loop --out paper_figures/fig_sim_closed_loop
       --params params.yaml --input episodes=metrics/sim/closed_loop_episodes.csv
       --input attempts=metrics/sim/closed_loop_attempts.csv
       --input metrics=metrics/sim/closed_loop.json
-    deps:
-      - metrics/sim/closed_loop_episodes.csv
-      - metrics/sim/closed_loop_attempts.csv
-      - metrics/sim/closed_loop.json
-      - src/preempt/__init__.py
-      - src/preempt/analysis/__init__.py
-      - src/preempt/analysis/experiment_stats.py
-      - src/preempt/columns.py
-      - src/preempt/config.py
-      - src/preempt/data/__init__.py
-      - src/preempt/data/episodes.py
-      - src/preempt/data/store.py
-      - src/preempt/errors.py
-      - src/preempt/figures/__init__.py
-      - src/preempt/figures/registry.py
-      - src/preempt/figures/sim_closed_loop.py
-      - src/preempt/figures/style.py
-      - src/preempt/figures/uncertainty.py
-      - src/preempt/io.py
-      - src/preempt/outpaths.py
-      - src/preempt/paths.py
-      - src/preempt/readers.py
-      - src/preempt/schema.py
-      - src/preempt/stages/__init__.py
-      - src/preempt/stages/figure.py
-      - src/preempt/tables.py
-    params:
-      - figures
-      - detect.threshold
-      - stats.bootstrap_resamples
-      - stats.confidence
-      - seed
-    outs:
-      - paper_figures/fig_sim_closed_loop.png:
-          cache: false
-      - paper_figures/fig_sim_closed_loop.pdf:
-          cache: false
+    deps: [metrics/sim/closed_loop_episodes.csv, metrics/sim/closed_loop_attempts.csv,
+      metrics/sim/closed_loop.json, src/preempt]
+    params: [figures, detect.threshold, stats.bootstrap_resamples, stats.confidence, seed]
+    outs: [{paper_figures/fig_sim_closed_loop.png: {cache: false}},
+      {paper_figures/fig_sim_closed_loop.pdf: {cache: false}}]
 
   # ---- end of the generated figure stages ----
 

@@ -69,10 +69,7 @@ train:
   early_stopping_patience: null
   resume: true
   deterministic: true
-  downstream:
-    validation: true
-    test: true
-  threads: null
+  threads: 2
   trainer:
     max_epochs: 250
     accelerator: cpu
@@ -114,10 +111,7 @@ zoo:
     early_stopping_patience: null
     resume: true
     deterministic: true
-    downstream:
-      validation: true
-      test: true
-    threads: null
+    threads: 2
     trainer:
       max_epochs: 250
       accelerator: cpu
@@ -319,10 +313,7 @@ sim:
       early_stopping_patience: null
       resume: true
       deterministic: true
-      downstream:
-        validation: true
-        test: true
-      threads: null
+      threads: 2
       trainer:
         max_epochs: 250
         accelerator: cpu

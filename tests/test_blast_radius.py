@@ -13,7 +13,8 @@ from preempt.paths import PROJECT_ROOT
 
 TIMES = PROJECT_ROOT / "docs" / "stage_times.yaml"
 TABLE = PROJECT_ROOT / "docs" / "blast_radius.md"
-BASE = ("__init__", "columns", "config", "errors", "io", "log", "paths", "progress", "schema")
+BASE = ("__init__", "columns", "config", "errors", "io", "log", "outpaths", "paths", "progress")
+BASE += ("readers", "schema", "timings")  # bounded reading, output checks, the seconds
 #: what a fit stage may depend on (issue 24): the data, the networks, the training, the
 #: simulator and the behaviour tree, the base modules, and the stage layer's own entry
 ALLOWED = (
@@ -24,19 +25,6 @@ ALLOWED = (
     "src/preempt/bt/",
     "src/preempt/stages/__init__.py",
     *(f"src/preempt/{name}.py" for name in BASE),
-)
-#: The ratchet: modules outside ALLOWED whose edit today makes a fit stage stale (the
-#: training stages also evaluate). It may only shrink: splitting fitting from evaluation
-#: (issue 24) empties it. Never add a module here; move the import out of the fit stage.
-KNOWN_FIT_LEAKS = frozenset(
-    {f"src/preempt/analysis/{m}.py" for m in ("__init__", "ablation", "bounds", "calibration")}
-    | {f"src/preempt/analysis/{m}.py" for m in ("downstream", "extra_data", "intervals")}
-    | {f"src/preempt/analysis/{m}.py" for m in ("measured", "oof", "policies", "replay")}
-    | {f"src/preempt/analysis/{m}.py" for m in ("select", "stopping", "timed_threshold")}
-    | {f"src/preempt/analysis/{m}.py" for m in ("zoo", "zoo_table")}
-    | {f"src/preempt/detect/{m}.py" for m in ("__init__", "confusion", "offline", "rule")}
-    | {"src/preempt/detect/scorer.py", "src/preempt/numfmt.py"}
-    | {f"src/preempt/makespan/{m}.py" for m in ("__init__", "formulas", "measured", "params")}
 )
 
 
@@ -58,20 +46,21 @@ def test_the_committed_table_matches_dvc_yaml(deps: dict[str, list[str]]) -> Non
     )
 
 
-def test_no_new_module_makes_a_fit_stage_stale(deps: dict[str, list[str]]) -> None:
+def test_no_module_outside_the_fitting_makes_a_fit_stage_stale(
+    deps: dict[str, list[str]],
+) -> None:
+    """Issue 24's contract (decision 0040): an edit to the analysis, detection, makespan,
+    report or figure code re-runs evaluation stages only, never a training."""
     rows = br.radii(deps, {}, br.modules(PROJECT_ROOT))
-    leaks = set(br.fit_leaks(rows, ALLOWED + fit_stage_modules(list(deps))))
-    assert not leaks - KNOWN_FIT_LEAKS, (
-        f"a fit stage now depends on {sorted(leaks - KNOWN_FIT_LEAKS)}: fit stages may read "
-        "only data/, models/, training/, sim/, bt/ and the base modules"
-    )
-    assert not KNOWN_FIT_LEAKS - leaks, (
-        f"no fit stage depends on {sorted(KNOWN_FIT_LEAKS - leaks)} any more: remove them "
-        "from KNOWN_FIT_LEAKS (the ratchet only shrinks)"
+    leaks = br.fit_leaks(rows, ALLOWED + fit_stage_modules(list(deps)))
+    assert not leaks, (
+        f"a fit stage depends on {leaks}: fit stages may read only data/, models/, "
+        "training/, sim/, bt/ and the base modules; move the evaluation to a stage that "
+        "reads the weights"
     )
 
 
-def test_the_ratchet_catches_a_new_leak() -> None:
+def test_a_leak_is_caught() -> None:
     deps = {"train": ["src/preempt/training", "src/preempt/report/x.py"], "fig": ["src/a.py"]}
     rows = br.radii(deps, {}, ["src/preempt/report/x.py", "src/preempt/training/fit.py"])
     assert br.fit_leaks(rows, ALLOWED) == ["src/preempt/report/x.py"]

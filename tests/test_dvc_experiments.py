@@ -69,7 +69,7 @@ def test_exp_run_switches_the_model_through_hydra(repo: Path, mirror: Path) -> N
     assert metrics["model"] == "khanna_fcn" and metrics["parameters"] == KHANNA_FCN
     assert metrics["train"] == "ci" and metrics["epochs"] == 2
     assert metrics["val_loss"] != committed["val_loss"]
-    assert metrics["val_eq1_preemptive_s"] > 0  # the downstream makespan is in the metrics
+    assert "fit_wall_s" not in metrics  # seconds: the timings record's (decision 0040)
     exps = _experiments(repo, mirror)
     assert [e["metrics"]["parameters"] for e in exps] == [KHANNA_FCN]
     assert exps[0]["params"]["model"]["name"] == "khanna_fcn"

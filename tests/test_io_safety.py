@@ -321,6 +321,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     import preempt.stages.ablation
     import preempt.stages.train
     import preempt.stages.zoo_train
+    import preempt.training.crossfit
 
     monkeypatch.setattr(preempt.sim.collect, "run_units", forbidden)
     monkeypatch.setattr(preempt.sim.calibrate, "calibrate", forbidden)
@@ -328,6 +329,7 @@ def no_work(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(preempt.stages.train, "run_one", forbidden)
     monkeypatch.setattr(preempt.stages.zoo_train, "run_one", forbidden)
     monkeypatch.setattr(preempt.stages.ablation.subprocess, "run", forbidden)
+    monkeypatch.setattr(preempt.training.crossfit, "cross_fit", forbidden)
 
 
 def _argv(command: str, out: Path, tmp_path: Path) -> list[str]:
@@ -347,8 +349,15 @@ def _argv(command: str, out: Path, tmp_path: Path) -> list[str]:
             "--metrics", str(tmp_path / "m"), *p,
         ],
         "ablation": [
-            "ablation", "--store", str(tmp_path / "store"), "--runs", str(out),
-            "--out", str(tmp_path / "a"), *p,
+            "ablation", "--store", str(tmp_path / "store"), "--runs", str(out), *p,
+        ],
+        "crossfit": [
+            "crossfit", "gru", "--store", str(tmp_path / "store"), "--out", str(out),
+            "--work-dir", str(tmp_path / "w"), *p,
+        ],
+        "crossfit_extra": [
+            "crossfit_extra", "gru", "--store", str(tmp_path / "store"), "--out", str(out),
+            "--base-models", str(tmp_path / "base"), "--work-dir", str(tmp_path / "w"), *p,
         ],
         "sim_closed_loop": [
             "sim_closed_loop", "--raw", str(tmp_path / "raw"), "--model-dir", str(out),
@@ -369,6 +378,8 @@ COMMANDS = [
     "train",
     "zoo_train",
     "ablation",
+    "crossfit",
+    "crossfit_extra",
     "sim_closed_loop",
     "sim_closed_loop-raw",
 ]
@@ -523,7 +534,6 @@ def test_ablation_force_resets_the_runs_folder_before_the_sweep(
 
     monkeypatch.setattr(preempt.stages.ablation.subprocess, "run", sweep)
     argv = ["ablation", "--store", str(tmp_path / "store"), "--runs", str(user_dir)]
-    argv += ["--out", str(tmp_path / "a")]
     with pytest.raises(StopError):
         main([*argv, "--params", str(PARAMS), "--force"])
     assert seen == [[MARKER]]  # emptied and marked: the next run replaces it freely

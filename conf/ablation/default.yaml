@@ -1,9 +1,11 @@
-# The sampling ablation (stage `ablation`; docs/models.md): does the project's
-# stream sampling (one SGD step per 8,192-sample segment, loss summed / 256) train as well
-# as the paper's random mini-batches of 256 windows? Each arm (conf/ablation/arm/NAME.yaml)
-# x each seed is one job of one Hydra multirun of `python -m preempt.stages.train -m`; each is
-# compared at its best validation checkpoint (val/loss), with early stopping, and by the
-# downstream makespan (Eq. 1 from the paper's rule on the validation attempts).
+# The sampling ablation (stages `ablation`, `ablation_eval`; docs/models.md): does the
+# project's stream sampling (one SGD step per 8,192-sample segment, loss summed / 256) train
+# as well as the paper's random mini-batches of 256 windows? Each arm
+# (conf/ablation/arm/NAME.yaml) x each seed is one job of one Hydra multirun of
+# `python -m preempt.stages.train -m` (stage ablation: fit and export); each is compared at
+# its best validation checkpoint (val/loss), with early stopping, and (stage ablation_eval,
+# from the exported weights) by the downstream makespan (Eq. 1 from the paper's rule on the
+# validation attempts).
 # Budget: the whole stage <= 20 min on the 2-core box; so a seeded, outcome-balanced subset of
 # the training attempts and per-arm epoch budgets (stream needs ~25x more epochs than windows
 # for the same number of updates; windows is ~5-8x slower per window).

@@ -4,6 +4,7 @@ defaults:
   - _self_
 name: ci
 max_attempts: 24
+threads: 1             # CI's own pin: its golden hashes are of 1-thread training
 val_fraction: 0.25
 val_stride: 5
 trainer:

@@ -18,10 +18,9 @@ monitor_mode: min
 early_stopping_patience: null
 resume: true           # continue from checkpoints/last.ckpt when present
 deterministic: true
-downstream:            # after training (changes nothing in it): the paper's rule (params detect)
-  validation: true     #   and Eq. 1 on the validation attempts (what the ablation compares)
-  test: true           #   and on detect.experiment (reactive): the held-out test set, never selected on
-threads: null          # torch threads (null = torch's default)
+threads: 2             # torch threads, pinned: the CPU kernels split their sums by the
+                       # thread count, so the weights depend on it (torch's default is the
+                       # core count: 2 on the box the committed models were trained on)
 trainer:               # passed to lightning.Trainer as is: multi-device is a config away
   max_epochs: 250
   accelerator: cpu

@@ -3,6 +3,7 @@ defaults:
   - default
   - _self_
 name: ci
+train: {threads: 1}    # CI's own pin (conf/train/ci.yaml): zoo.train is the paper's otherwise
 budgets:
   paper_fcn:
     train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 2, limit_train_batches: 4}}

@@ -30,12 +30,16 @@ COMMANDS: dict[str, str] = {
     "experiment_stats": "stage: the paper's experimental statistics",
     "train": "stage: train the FCN failure predictor; export it",
     "train_aggregate": "tabulate a training sweep: mean ± SD",
-    "ablation": "stage: the training ablation grid + table",
+    "ablation": "stage: the training ablation grid: fit and export every job",
+    "ablation_eval": "stage: the ablation's table and paired comparisons from its weights",
     "detect": "stage: early failure detection; Eq. 1 from its confusion",
     "zoo_train": "stage: train one zoo model with its budget",
-    "crossfit": "stage: K-fold cross-fit one zoo model; out-of-fold traces",
-    "crossfit_extra": "stage: a cross-fit with extra training data, against the plain one",
-    "crossfit_pretrain": "stage: a cross-fit pretrained on the simulator, against the plain one",
+    "crossfit": "stage: K-fold cross-fit one zoo model; the fold models",
+    "crossfit_eval": "stage: a cross-fit's out-of-fold traces and calibration",
+    "crossfit_extra": "stage: a cross-fit with extra training data; the fold models",
+    "crossfit_extra_eval": "stage: the cross-fit with extra data against the plain one",
+    "crossfit_pretrain": "stage: a cross-fit pretrained on the simulator; the fold models",
+    "crossfit_pretrain_eval": "stage: the pretrained cross-fit against the plain one",
     "zoo": "stage: every zoo model, paper and CV-selected rules; the best",
     "makespan": "makespan model: calculator, break-even, decision, stage",
     "threshold": "choose the makespan-optimal rule from your classifier's score traces",
@@ -45,6 +49,7 @@ COMMANDS: dict[str, str] = {
     "sim_closed_loop": "stage: sim detector, both policies",
     "figure": "stage: draw one paper figure (PNG + PDF)",
     "figure_stages": "write dvc.yaml's figure stages from the figure registry",
+    "timings": "the stage-times table from the timings record (metrics/timings)",
 }
 
 log = logging.getLogger("preempt")

@@ -1,10 +1,10 @@
 """The static import graph of the `preempt` package, read from its source (no import runs).
 
 Why: a stage's code dependencies are the modules it imports, directly or not, so the
-figure stages of dvc.yaml are generated from this graph (`preempt.figures.dvc_stages`)
-and the layering rules can be checked on it. `from a import b` counts as importing `a`
-and, where it is a module, `a.b`; relative imports are resolved; a module reached also
-brings in the `__init__` of each package above it (Python runs them first).
+architecture test checks every stage's deps in dvc.yaml against this graph, and the
+layering rules on it. `from a import b` counts as importing `a` and, where it is a
+module, `a.b`; relative imports are resolved; a module reached also brings in the
+`__init__` of each package above it (Python runs them first).
 """
 
 from __future__ import annotations

@@ -19,6 +19,7 @@ import contextlib
 import contextvars
 import json
 import logging
+import math
 import os
 import re
 import secrets
@@ -304,6 +305,17 @@ def write_text(path: str | Path, text: str) -> None:
     """Write text atomically."""
     with atomic_path(path) as tmp:
         tmp.write_text(text)
+
+
+def json_safe(obj: Any) -> Any:
+    """`obj` with every non-finite float replaced by None (tuples become lists)."""
+    if isinstance(obj, dict):
+        return {k: json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [json_safe(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
 
 
 def write_json(path: str | Path, obj: Any) -> None:

@@ -84,12 +84,6 @@ class Model:
 
 
 @dataclass
-class Downstream:
-    validation: bool = MISSING
-    test: bool = MISSING
-
-
-@dataclass
 class Trainer:
     max_epochs: int = MISSING
     accelerator: str = MISSING
@@ -119,7 +113,6 @@ class Train:
     early_stopping_patience: int | None = MISSING
     resume: bool = MISSING
     deterministic: bool = MISSING
-    downstream: Downstream = MISSING
     threads: int | None = MISSING
     trainer: Trainer = MISSING
 

@@ -2,8 +2,9 @@
 
 The registry (`preempt.figures.registry`), the figure stages of dvc.yaml and the tables
 of `paper_figures/README.md` name the same figures; dvc.yaml's figure stages are exactly
-what `preempt figure_stages` generates (so each depends on the code it imports); the
-command refuses a missing, unknown or absent input and a bad model file in one line.
+what `preempt figure_stages` generates (each depends on its own inputs and on the package,
+which the architecture test checks covers what it imports); the command refuses a
+missing, unknown or absent input and a bad model file in one line.
 """
 
 from __future__ import annotations
@@ -46,21 +47,24 @@ def test_registry_dvc_yaml_and_the_index_list_the_same_figures() -> None:
 
 
 def test_dvc_yaml_figure_stages_are_the_generated_ones() -> None:
-    generated = dvc_stages.figure_stages(PROJECT_ROOT, _formats())
+    generated = dvc_stages.figure_stages(_formats())
     for name, stage in _dvc_figure_stages().items():
         assert stage == generated[name], f"{name} differs from the registry: {REGENERATE}"
     text = (PROJECT_ROOT / "dvc.yaml").read_text()
     assert dvc_stages.splice(text, dvc_stages.render(generated)) == text, REGENERATE
 
 
-def test_a_stage_depends_on_its_own_figure_code_only() -> None:
-    stages = dvc_stages.figure_stages(PROJECT_ROOT, _formats())
-    sweep, network = set(stages["fig6_sweep"]["deps"]), set(stages["fig4b_network"]["deps"])
-    command = {"src/preempt/stages/figure.py", "src/preempt/figures/registry.py"}
-    assert command | {"src/preempt/figures/sweep.py", "metrics/makespan_sweep.csv"} <= sweep
-    assert command | {"src/preempt/figures/network.py", "src/preempt/models/fcn.py"} <= network
-    assert "src/preempt/figures/network.py" not in sweep
-    assert not any(d.startswith("src/preempt/models/") for d in sweep)
+def test_a_stage_depends_on_its_own_inputs_and_params_and_the_package() -> None:
+    stages = dvc_stages.figure_stages(_formats())
+    sweep = stages["fig6_sweep"]
+    assert sweep["deps"] == [
+        "metrics/makespan_sweep.csv",
+        "metrics/experiment_stats.json",
+        "src/preempt",
+    ]
+    assert sweep["params"] == ["figures"]
+    assert stages["fig4b_network"]["deps"] == ["src/preempt"]
+    assert stages["fig4b_network"]["params"] == ["figures", "model", "data.window"]
     assert stages["fig2c_timeline"]["deps"][0] == STORE
     outs = [next(iter(o)) for o in stages["fig4c_behavior_tree"]["outs"]]
     assert outs == [f"paper_figures/fig4c_behavior_tree.{s}" for s in ("dot", *_formats())]
@@ -93,7 +97,6 @@ def test_the_closure_follows_imports_relative_ones_and_packages(tmp_path: Path) 
 
 
 def test_the_writer_replaces_only_the_marked_block(tmp_path: Path) -> None:
-    (tmp_path / "src").symlink_to(PROJECT_ROOT / "src")
     dvc = tmp_path / "dvc.yaml"
     head = "stages:\n  other:\n    cmd: preempt other\n"
     dvc.write_text(f"{head}{dvc_stages.BEGIN}\n  stale: {{}}\n{dvc_stages.END}\n# tail\n")

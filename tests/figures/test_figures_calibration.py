@@ -21,7 +21,7 @@ from preempt.figures.style import (
     Style,
 )
 from preempt.figures.uncertainty import wilson
-from preempt.stages.crossfit import calibration_report
+from preempt.stages.crossfit_eval import calibration_report
 
 
 def _metrics() -> dict[str, Any]:

@@ -1,5 +1,6 @@
 """K-fold cross-fitting on tiny data: folds, honesty (a fold never sees its own attempts),
-out-of-fold traces, the fold ensemble, and the `crossfit` stage's files."""
+out-of-fold traces scored from the exported fold models, the fold ensemble, and the files
+of stages `crossfit` (fitting) and `crossfit_eval` (the traces and calibration)."""
 
 from __future__ import annotations
 
@@ -16,11 +17,14 @@ from preempt import config
 from preempt.analysis import calibration, oof
 from preempt.analysis.zoo import build_traces
 from preempt.cli import main as cli_main
+from preempt.data import folds
 from preempt.data.store import Store
+from preempt.detect.ensemble import EnsembleScorer, load_ensemble
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import load_scorer
 from preempt.io import MARKER
 from preempt.paths import PROJECT_ROOT
+from preempt.stages.crossfit import export
 from preempt.training import crossfit
 
 from .conftest import tiny_params
@@ -88,37 +92,64 @@ def test_out_of_fold_traces_come_from_the_fold_that_held_the_attempt(
 ) -> None:
     params = tiny_params("paper_fcn", *ONE_EPOCH)
     fold_plan = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
-    result = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path, refit=True)
-    tr = result.oof.traces
+    result = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path / "work", refit=True)
+    out = tmp_path / "out"
+    out.mkdir()
+    export(result, params, out)
+    plan, fits = folds.load(out)
+    assert plan.same_folds(fold_plan) and fits["model"] == "paper_fcn"
+    assert [f["held_out_attempts"] for f in fits["fold_fits"]] == [6, 6, 6]
+    assert "fit_wall_s" not in json.dumps(fits)  # seconds go to the timings record
+    rule = DecisionRule.from_params(params["detect"], window=350)
+    scored = oof.score(cf_store, out, plan, rule, "samples", 0.02, "paper_fcn")
+    tr = scored.traces
     np.testing.assert_array_equal(tr.attempt_ids, fold_plan.attempt_ids)
-    np.testing.assert_array_equal(result.oof.fold, fold_plan.fold)
+    np.testing.assert_array_equal(scored.fold, fold_plan.fold)
     assert (tr.lengths > 0).all()
-    scorers = [crossfit.scorer_of(m, params) for m in result.fold_models]
+    scorers = [load_scorer(out / folds.FOLD_DIR.format(f)) for f in range(3)]
     for j in (0, 7, 17):
-        aid, f = int(tr.attempt_ids[j]), int(result.oof.fold[j])
+        aid, f = int(tr.attempt_ids[j]), int(scored.fold[j])
         start = int(cf_store.attempts.loc[aid, "contact_index"])
         expected = scorers[f].stream_probs(cf_store.ft[cf_store.rows(aid)][start:])
         np.testing.assert_allclose(tr.probs[tr.offsets[j] : tr.offsets[j + 1]], expected)
-    rule = DecisionRule.from_params(params["detect"], window=350)
     for source in ("samples", "timestamps"):  # the zoo's traces, to the bit
         ids = cf_store.ids("reactive")
-        ours = crossfit.held_out_traces(cf_store, ids, scorers[0], rule, source, 0.02)
+        ours = oof.held_out_traces(cf_store, ids, scorers[0], rule, source, 0.02)
         zoo = build_traces(cf_store, ids, scorers[0], rule, source, 0.02)
         for name in oof.TRACE_ARRAYS:
             np.testing.assert_array_equal(getattr(ours, name), getattr(zoo, name))
-    assert result.refit_metrics is not None
+    assert result.refit_metrics is not None and fits["refit"] is not None
     assert result.refit_metrics["train_attempts"] + result.refit_metrics["val_attempts"] == 18
     assert len(result.wall_s["folds_fit"]) == 3 and result.wall_s["refit_fit"] > 0
-    # the fold ensemble is the members' mean, exported and loaded back alike
-    ensemble = crossfit.EnsembleScorer(scorers)
+    # the fold ensemble is the members' mean
     x = cf_store.ft[cf_store.rows(int(cf_store.ids("reactive")[0]))]
     mean = np.mean([s.stream_probs(x) for s in scorers], axis=0)
-    np.testing.assert_allclose(ensemble.stream_probs(x), mean)
-    for f, model in enumerate(result.fold_models):
-        (tmp_path / "out" / crossfit.FOLD_DIR.format(f)).mkdir(parents=True)
-        crossfit.export_model(model, params, tmp_path / "out" / crossfit.FOLD_DIR.format(f))
-    loaded = crossfit.load_ensemble(tmp_path / "out", 3)
-    np.testing.assert_allclose(loaded.stream_probs(x), mean, atol=1e-5)
+    np.testing.assert_allclose(EnsembleScorer(scorers).stream_probs(x), mean)
+    np.testing.assert_allclose(load_ensemble(out, 3).stream_probs(x), mean)
+
+
+def test_with_no_budget_the_refit_repeats_the_zoo_training(cf_store: Store, tmp_path: Path) -> None:
+    """Why stage crossfit does not train the refit when the budget is empty and every
+    attempt is dealt: the same parameters on the same attempts give the same weights."""
+    from preempt.training.fit import fit
+
+    params = tiny_params("khanna_fcn", *ONE_EPOCH)
+    fold_plan = crossfit.plan(params, cf_store, 3, seed=0, limit=None)
+    cf = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path / "cf", refit=True)
+    _metrics, zoo_model = fit(params, cf_store, tmp_path / "zoo", progress=False)
+    a, b = cf.refit_model.model.state_dict(), zoo_model.model.state_dict()
+    assert all(torch.equal(a[k], b[k]) for k in a)
+    assert crossfit.refit_is_the_zoo_model({"budget": {}, "max_attempts": None})
+    assert not crossfit.refit_is_the_zoo_model({"budget": {}, "max_attempts": 24})
+    assert not crossfit.refit_is_the_zoo_model({"budget": {"train": {}}, "max_attempts": None})
+
+
+def test_a_plan_that_is_not_one_is_refused(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match=r"plan\.json"):
+        folds.load(tmp_path)
+    (tmp_path / folds.PLAN_FILE).write_text(json.dumps({"format": "other"}))
+    with pytest.raises(ValueError, match="expected preempt-crossfit-plan"):
+        folds.load(tmp_path)
 
 
 def test_ensemble_refuses_members_that_differ(cf_store: Store) -> None:
@@ -127,23 +158,22 @@ def test_ensemble_refuses_members_that_differ(cf_store: Store) -> None:
     net = tiny_params()["model"]["net"]
     a = untrained_scorer(net, seed=0)
     with pytest.raises(ValueError, match="differ"):
-        crossfit.EnsembleScorer([a, PeriodicScorer(untrained_scorer(net, seed=1), 5)])
+        EnsembleScorer([a, PeriodicScorer(untrained_scorer(net, seed=1), 5)])
     with pytest.raises(ValueError, match="at least one"):
-        crossfit.EnsembleScorer([])
+        EnsembleScorer([])
 
 
 def test_minirocket_cross_fits_and_exports(cf_store: Store, tmp_path: Path) -> None:
     params = tiny_params("minirocket", "model.net.n_kernels=84", "model.train_stride=20")
     fold_plan = crossfit.plan(params, cf_store, 2, seed=0, limit=None)
     result = crossfit.cross_fit(params, cf_store, fold_plan, tmp_path, refit=False)
-    assert result.oof.traces.n == 18 and result.refit_model is None
+    assert len(result.fold_models) == 2 and result.refit_model is None
     crossfit.export_model(result.fold_models[0], params, tmp_path)
     scorer = load_scorer(tmp_path)
     assert scorer.decision_period == 25  # conf/model/minirocket.yaml's, kept on export
-    assert crossfit.scorer_of(result.fold_models[0], params).decision_period == 25
 
 
-def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
+def _stage_argvs(tmp_path: Path, store_dir: Path) -> tuple[list[str], list[str]]:
     params = config.compose(
         [
             "train@zoo.train=ci",
@@ -158,29 +188,37 @@ def _stage_argv(tmp_path: Path, store_dir: Path) -> list[str]:
     )
     params["zoo"]["crossfit"]["budget"] = {"train": {"trainer": {"max_epochs": 1}}}
     (tmp_path / "params.yaml").write_text(config.dump_params(params))
-    return [
-        "crossfit", "paper_fcn",
-        "--store", str(store_dir),
-        "--params", str(tmp_path / "params.yaml"),
+    common = ["--store", str(store_dir), "--params", str(tmp_path / "params.yaml")]
+    fit = [
+        "crossfit", "paper_fcn", *common,
         "--out", str(tmp_path / "models"),
-        "--traces", str(tmp_path / "oof.npz"),
-        "--metrics", str(tmp_path / "metrics.json"),
         "--work-dir", str(tmp_path / "work"),
+        "--timings", str(tmp_path / "timings" / "crossfit.json"),
         "--no-progress",
     ]  # fmt: skip
+    evaluate = [
+        "crossfit_eval", "paper_fcn", *common,
+        "--models", str(tmp_path / "models"),
+        "--traces", str(tmp_path / "oof.npz"),
+        "--metrics", str(tmp_path / "metrics.json"),
+    ]  # fmt: skip
+    return fit, evaluate
 
 
-def test_crossfit_stage_writes_models_traces_and_calibration(
+def test_crossfit_stages_write_models_then_traces_and_calibration(
     tmp_path: Path, store_dir: Path
 ) -> None:
-    argv = _stage_argv(tmp_path, store_dir)
-    assert cli_main(argv) == 0
+    fit, evaluate = _stage_argvs(tmp_path, store_dir)
+    assert cli_main(fit) == 0
     names = {p.name for p in (tmp_path / "models").iterdir()}
-    assert names == {"fold_0", "fold_1", "refit", MARKER}
+    assert names == {"fold_0", "fold_1", "refit", folds.PLAN_FILE, MARKER}
     assert {p.name for p in (tmp_path / "models" / "fold_1").iterdir()} == {
         "model.pt",
         "detector.onnx",
     }
+    seconds = json.loads((tmp_path / "timings" / "crossfit.json").read_text())["seconds"]
+    assert seconds["total"] > 0 and len(seconds["folds_fit"]) == 2
+    assert cli_main(evaluate) == 0
     back = oof.load(tmp_path / "oof.npz")
     assert back.traces.n == 12 and back.header == {
         "format": oof.FORMAT,
@@ -191,6 +229,7 @@ def test_crossfit_stage_writes_models_traces_and_calibration(
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["attempts"] == 12 and metrics["failures"] == 6
     assert [f["held_out_attempts"] for f in metrics["fold"]] == [6, 6]
+    assert "wall" not in json.dumps(metrics)
     cal = metrics["calibration"]
     for method in calibration.METHODS:
         fitted = calibration.from_dict(cal[method]["calibrator"])
@@ -202,12 +241,20 @@ def test_crossfit_stage_writes_models_traces_and_calibration(
     raw = cal["identity"]["cross_fitted"]["window"]["brier"]
     expected = calibration.scores(back.traces, back.traces.probs[:, 1])["window"]["brier"]
     assert raw == pytest.approx(expected)
+    # evaluating again writes the same bytes: the outputs are a function of the weights
+    first = (tmp_path / "oof.npz").read_bytes(), (tmp_path / "metrics.json").read_bytes()
+    assert cli_main(evaluate) == 0
+    again = (tmp_path / "oof.npz").read_bytes(), (tmp_path / "metrics.json").read_bytes()
+    assert first == again
     # an existing folder preempt did not write is refused before any training
     (tmp_path / "models2").mkdir()
     (tmp_path / "models2" / "mine.txt").write_text("x")
-    argv[argv.index("--out") + 1] = str(tmp_path / "models2")
-    assert cli_main(argv) == 2
+    fit[fit.index("--out") + 1] = str(tmp_path / "models2")
+    assert cli_main(fit) == 2
     assert (tmp_path / "models2" / "mine.txt").exists()
+    # a folder without a plan is one line naming the stage to run
+    evaluate[evaluate.index("--models") + 1] = str(tmp_path / "work")
+    assert cli_main(evaluate) == 2
 
 
 def test_the_crossfit_budget_is_merged_over_the_zoo_model() -> None:
@@ -234,10 +281,10 @@ def test_every_zoo_model_is_cross_fitted_and_read_where_it_is_chosen() -> None:
     stages = yaml.safe_load((PROJECT_ROOT / "dvc.yaml").read_text())["stages"]
     params = yaml.safe_load((PROJECT_ROOT / "params.yaml").read_text())
     models = params["zoo"]["models"]
-    assert stages["crossfit"]["foreach"] == models
+    assert stages["crossfit"]["foreach"] == stages["crossfit_eval"]["foreach"] == models
     zoo_deps = set(stages["zoo"]["deps"])
     for m in models:
-        assert {f"models_crossfit/{m}", f"metrics/crossfit/{m}_oof.npz"} <= zoo_deps, m
+        assert {f"models/crossfit/{m}", f"metrics/crossfit/{m}_oof.npz"} <= zoo_deps, m
         for stage in ("report", "fig_calibration"):
             assert f"metrics/crossfit/{m}.json" in stages[stage]["deps"], (stage, m)
             assert f"=metrics/crossfit/{m}.json" in stages[stage]["cmd"], (stage, m)

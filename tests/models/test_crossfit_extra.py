@@ -1,9 +1,10 @@
 """Issue 17's extra-data ablation: the preemptive experiment's attempts its recorded
 detector let run join every fold's training, never its out-of-fold set; stage
-crossfit_extra compares the two cross-fits paired."""
+crossfit_extra fits the folds, crossfit_extra_eval compares the two cross-fits paired."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from pathlib import Path
 
@@ -14,6 +15,7 @@ from builders import TINY_ZOO_OVERRIDES, tiny_store
 from preempt import config
 from preempt.analysis import oof
 from preempt.cli import main
+from preempt.data import folds
 from preempt.data.store import Store
 from preempt.training import crossfit, extra_data
 
@@ -49,11 +51,38 @@ def test_extra_attempts_are_trained_on_by_every_fold_and_never_held_out() -> Non
     store = _store()
     plain = crossfit.plan(params, store, 3, 0, None)
     extra = np.array([100, 101], dtype=np.int64)
-    plan = extra_data.ExtraFoldPlan(plain.attempt_ids, plain.fold, plain.k, plain.seed, extra)
+    plan = dataclasses.replace(plain, extra_ids=extra)
     for f in range(plan.k):
         assert set(extra) <= set(plan.train_ids(f))
         assert not set(extra) & set(plan.held_ids(f))
         assert set(plan.train_ids(f)) - set(extra) == set(plain.train_ids(f))
+
+
+def _argv(root: Path) -> dict[str, list[str]]:
+    """The three stages' command lines: the plain cross-fit and its evaluation, the arm's
+    fit and the arm's evaluation against the plain one."""
+    p = ["--params", str(root / "params.yaml"), "--store", str(root / "store")]
+    base, extra = str(root / "base"), str(root / "extra")
+    base_traces = str(root / "base.npz")
+    return {
+        "base": [
+            "crossfit", "khanna_fcn", *p, "--out", base,
+            "--work-dir", str(root / "ck_base"), "--no-progress",
+        ],
+        "base_eval": [
+            "crossfit_eval", "khanna_fcn", *p, "--models", base,
+            "--traces", base_traces, "--metrics", str(root / "base.json"),
+        ],
+        "extra": [
+            "crossfit_extra", "khanna_fcn", *p, "--base-models", base, "--out", extra,
+            "--work-dir", str(root / "ck_extra"), "--no-progress",
+        ],
+        "extra_eval": [
+            "crossfit_extra_eval", "khanna_fcn", *p, "--base-models", base,
+            "--base-traces", base_traces, "--models", extra,
+            "--traces", str(root / "extra.npz"), "--metrics", str(root / "extra.json"),
+        ],
+    }  # fmt: skip
 
 
 @pytest.fixture(scope="module")
@@ -61,14 +90,8 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     root = tmp_path_factory.mktemp("extra")
     _store().save(root / "store")
     (root / "params.yaml").write_text(config.dump_params(config.compose(OVERRIDES)))
-    p = ["--params", str(root / "params.yaml"), "--store", str(root / "store"), "--no-progress"]
-    base = ["crossfit", "khanna_fcn", *p, "--out", str(root / "base")]
-    base += ["--traces", str(root / "base.npz"), "--metrics", str(root / "base.json")]
-    assert main([*base, "--work-dir", str(root / "ck_base")]) == 0
-    extra = ["crossfit_extra", "khanna_fcn", *p, "--base-models", str(root / "base")]
-    extra += ["--base-traces", str(root / "base.npz"), "--out", str(root / "extra")]
-    extra += ["--traces", str(root / "extra.npz"), "--metrics", str(root / "extra.json")]
-    assert main([*extra, "--work-dir", str(root / "ck_extra")]) == 0
+    for argv in _argv(root).values():
+        assert main(argv) == 0, argv[0]
     return root
 
 
@@ -81,6 +104,9 @@ def test_the_stage_compares_both_cross_fits_on_the_same_attempts(run_dir: Path) 
         "successes": 4,
         "failures": 1,
     }
+    assert metrics["folds"] == 3 and "wall" not in json.dumps(metrics)
+    plan, _fits = folds.load(run_dir / "extra")
+    assert plan.extra_ids.size == 5
     base, extra = oof.load(run_dir / "base.npz"), oof.load(run_dir / "extra.npz")
     assert np.array_equal(base.traces.attempt_ids, extra.traces.attempt_ids)
     assert np.array_equal(base.fold, extra.fold)
@@ -99,15 +125,28 @@ def test_the_stage_compares_both_cross_fits_on_the_same_attempts(run_dir: Path) 
     assert (run_dir / "ck_extra").is_dir()
 
 
+def test_a_base_of_other_folds_is_refused_before_training(run_dir: Path, tmp_path: Path) -> None:
+    plan, fits = folds.load(run_dir / "base")
+    other = tmp_path / "base"
+    other.mkdir()
+    folds.save(other, dataclasses.replace(plan, fold=(plan.fold + 1) % plan.k), fits)
+    argv = _argv(run_dir)["extra"]
+    argv[argv.index("--base-models") + 1] = str(other)
+    argv[argv.index("--out") + 1] = str(tmp_path / "o")
+    argv[argv.index("--work-dir") + 1] = str(tmp_path / "w")
+    assert main(argv) == 2
+    assert not (tmp_path / "o").exists() and not (tmp_path / "w").exists()
+
+
 def test_base_traces_of_other_attempts_are_refused(run_dir: Path, tmp_path: Path) -> None:
     base = oof.load(run_dir / "base.npz")
     oof.save(
         tmp_path / "other.npz",
         oof.OutOfFold(base.traces.subset(np.arange(6)), base.fold[:6], base.header),
     )
-    argv = ["crossfit_extra", "khanna_fcn", "--params", str(run_dir / "params.yaml")]
-    argv += ["--store", str(run_dir / "store"), "--base-models", str(run_dir / "base")]
-    argv += ["--base-traces", str(tmp_path / "other.npz"), "--out", str(tmp_path / "o")]
-    argv += ["--traces", str(tmp_path / "t.npz"), "--metrics", str(tmp_path / "m.json")]
-    assert main([*argv, "--work-dir", str(tmp_path / "w"), "--no-progress"]) == 2
-    assert not (tmp_path / "o").exists() and not (tmp_path / "m.json").exists()
+    argv = _argv(run_dir)["extra_eval"]
+    argv[argv.index("--base-traces") + 1] = str(tmp_path / "other.npz")
+    argv[argv.index("--traces") + 1] = str(tmp_path / "t.npz")
+    argv[argv.index("--metrics") + 1] = str(tmp_path / "m.json")
+    assert main(argv) == 2
+    assert not (tmp_path / "t.npz").exists() and not (tmp_path / "m.json").exists()

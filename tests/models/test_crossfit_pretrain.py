@@ -1,6 +1,6 @@
 """Issue 17's pretraining ablation: a network fitted on the simulator's attempts starts
-every fold's fit of the plain cross-fit's folds; stage crossfit_pretrain compares the two
-cross-fits paired."""
+every fold's fit of the plain cross-fit's folds (stage crossfit_pretrain); stage
+crossfit_pretrain_eval compares the two cross-fits paired."""
 
 from __future__ import annotations
 
@@ -27,11 +27,24 @@ OVERRIDES = [
 SIM_LABELS = (0, 1, 1, 0, 1, 0, 0, 1)
 
 
-def _argv(root: Path, stage: str, out: str, *extra: str) -> list[str]:
+def _fit(root: Path, stage: str, out: str, *extra: str) -> list[str]:
     p = ["--params", str(root / "params.yaml"), "--store", str(root / "store"), "--no-progress"]
-    paths = ["--out", str(root / out), "--traces", str(root / f"{out}.npz")]
-    paths += ["--metrics", str(root / f"{out}.json"), "--work-dir", str(root / f"ck_{out}")]
-    return [stage, "khanna_fcn", *p, *paths, *extra]
+    return [
+        stage,
+        "khanna_fcn",
+        *p,
+        "--out",
+        str(root / out),
+        "--work-dir",
+        str(root / f"ck_{out}"),
+        *extra,
+    ]
+
+
+def _eval(root: Path, stage: str, models: str, *extra: str) -> list[str]:
+    p = ["--params", str(root / "params.yaml"), "--store", str(root / "store")]
+    paths = ["--models", str(root / models), "--traces", str(root / f"{models}.npz")]
+    return [stage, "khanna_fcn", *p, *paths, "--metrics", str(root / f"{models}.json"), *extra]
 
 
 @pytest.fixture(scope="module")
@@ -40,10 +53,12 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     tiny_store({"training": 12, "reactive": 6}, min_len=420).save(root / "store")
     (root / "params.yaml").write_text(config.dump_params(config.compose(OVERRIDES)))
     sim = make_dataset(root / "sim", labels={"training": SIM_LABELS})
-    assert main(_argv(root, "crossfit", "base")) == 0
-    base = ["--base-models", str(root / "base"), "--base-traces", str(root / "base.npz")]
-    argv = _argv(root, "crossfit_pretrain", "pre", "--sim-raw", str(sim.tree), *base)
-    assert main(argv) == 0
+    assert main(_fit(root, "crossfit", "base")) == 0
+    assert main(_eval(root, "crossfit_eval", "base")) == 0
+    base = ["--base-models", str(root / "base")]
+    assert main(_fit(root, "crossfit_pretrain", "pre", "--sim-raw", str(sim.tree), *base)) == 0
+    base += ["--base-traces", str(root / "base.npz")]
+    assert main(_eval(root, "crossfit_pretrain_eval", "pre", *base)) == 0
     return root
 
 
@@ -58,6 +73,7 @@ def test_the_stage_compares_both_cross_fits_on_the_same_attempts(run_dir: Path) 
     metrics = json.loads((run_dir / "pre.json").read_text())
     assert metrics["pretrain"]["sim_attempts"] == len(SIM_LABELS)
     assert metrics["pretrain"]["sim_successes"] == sum(SIM_LABELS)
+    assert metrics["pretrain"]["epochs"] >= 1 and "wall" not in json.dumps(metrics)
     base, pre = oof.load(run_dir / "base.npz"), oof.load(run_dir / "pre.npz")
     assert np.array_equal(base.traces.attempt_ids, pre.traces.attempt_ids)
     assert np.array_equal(base.fold, pre.fold)
@@ -91,24 +107,22 @@ def test_the_pretrained_model_is_not_a_fold_model(run_dir: Path) -> None:
 def test_a_missing_simulated_folder_is_one_line_naming_the_stage(
     run_dir: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    base = ["--base-models", str(run_dir / "base"), "--base-traces", str(run_dir / "base.npz")]
-    argv = _argv(run_dir, "crossfit_pretrain", "x", "--sim-raw", str(tmp_path / "none"), *base)
+    base = ["--base-models", str(run_dir / "base")]
+    argv = _fit(run_dir, "crossfit_pretrain", "x", "--sim-raw", str(tmp_path / "none"), *base)
     argv[argv.index("--out") + 1] = str(tmp_path / "o")
-    argv[argv.index("--traces") + 1] = str(tmp_path / "t.npz")
-    argv[argv.index("--metrics") + 1] = str(tmp_path / "m.json")
     argv[argv.index("--work-dir") + 1] = str(tmp_path / "w")
     assert main(argv) == 2
     (message,) = [r.getMessage() for r in caplog.records if r.levelname == "ERROR"]
     assert "\n" not in message and "dvc repro collect" in message
-    assert not (tmp_path / "o").exists() and not (tmp_path / "m.json").exists()
+    assert not (tmp_path / "o").exists()
 
 
 def test_minirocket_is_refused_before_any_training(
     run_dir: Path, tmp_path: Path, caplog: pytest.LogCaptureFixture
 ) -> None:
-    argv = _argv(run_dir, "crossfit_pretrain", "x", "--sim-raw", str(tmp_path / "none"))
+    argv = _fit(run_dir, "crossfit_pretrain", "x", "--sim-raw", str(tmp_path / "none"))
     argv[1] = "minirocket"
-    argv += ["--base-models", str(tmp_path / "b"), "--base-traces", str(tmp_path / "b.npz")]
+    argv += ["--base-models", str(tmp_path / "b")]
     argv[argv.index("--work-dir") + 1] = str(tmp_path / "w")
     assert main(argv) == 2
     (message,) = [r.getMessage() for r in caplog.records if r.levelname == "ERROR"]

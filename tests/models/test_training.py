@@ -1,5 +1,6 @@
 """Training through the real Lightning Trainer on tiny data: smoke, determinism, resume,
-export, the rivals, the `train` stage and a Hydra sweep of its module with the aggregation."""
+export, the rivals, the `train` and `zoo_train` stages (fit only: no rule, no seconds in
+their outputs) and a Hydra sweep of the train module with the aggregation."""
 
 from __future__ import annotations
 
@@ -13,12 +14,14 @@ import onnxruntime as ort
 import pytest
 import torch
 import yaml
+from builders import TINY_ZOO_OVERRIDES
 
 from preempt import config
 from preempt.cli import main as cli_main
 from preempt.data.store import Store
 from preempt.io import MARKER
-from preempt.training.fit import export, fit
+from preempt.training.fit import FIT_SECONDS, export, fit
+from preempt.training.run import VAL_ATTEMPTS
 
 from .conftest import tiny_params
 
@@ -67,7 +70,7 @@ def test_same_seed_gives_same_weights_and_metrics(store: Store, tmp_path: Path) 
     m2, _ = fit(params, store, tmp_path / "b", progress=False)
     w1, w2 = _last_weights(tmp_path / "a"), _last_weights(tmp_path / "b")
     assert all(torch.equal(w1[k], w2[k]) for k in w1)
-    drop = {"fit_wall_s"}
+    drop = {FIT_SECONDS}
     assert {k: v for k, v in m1.items() if k not in drop} == {
         k: v for k, v in m2.items() if k not in drop
     }
@@ -163,6 +166,13 @@ def test_rivals_train_and_report_the_same_metrics(name: str, store: Store, tmp_p
     assert metrics.keys() >= VAL_KEYS
 
 
+def _no_clock_nor_rule(metrics: dict) -> None:
+    """A fit stage's metrics: neither seconds (the timings record's) nor the rule's numbers
+    (the evaluation stages')."""
+    assert not [k for k in metrics if "wall" in k or k.startswith(("test_", "detect_"))]
+    assert not [k for k in metrics if k.startswith(("val_detect", "val_eq"))]
+
+
 def _train_argv(store_dir: Path, tmp_path: Path) -> list[str]:
     params_file = tmp_path / "params.yaml"
     params_file.write_text(config.dump_params(tiny_params()))
@@ -179,15 +189,32 @@ def _train_argv(store_dir: Path, tmp_path: Path) -> list[str]:
 
 
 def test_train_stage_writes_the_model_and_its_metrics(store_dir: Path, tmp_path: Path) -> None:
-    assert cli_main(_train_argv(store_dir, tmp_path)) == 0
+    record = tmp_path / "timings" / "train.json"
+    assert cli_main([*_train_argv(store_dir, tmp_path), "--timings", str(record)]) == 0
     exported = {p.name for p in (tmp_path / "models").iterdir()}
     assert exported == {"model.pt", "detector.onnx", MARKER}
     metrics = json.loads((tmp_path / "metrics" / "train.json").read_text())
     assert metrics["model"] == "paper_fcn" and metrics.keys() >= VAL_KEYS
     assert metrics["parameters"] == 63992
-    assert metrics["val_detect_attempts"] == metrics["val_attempts"]  # downstream evaluated
+    _no_clock_nor_rule(metrics)
+    timed = json.loads(record.read_text())
+    assert timed["stage"] == "train" and timed["seconds"]["total"] > 0
     assert (tmp_path / "live" / "metrics.json").is_file()
     assert not (tmp_path / "results").exists()  # the rows are the report stage's
+
+
+def test_zoo_train_stage_only_fits_and_times_itself(store_dir: Path, tmp_path: Path) -> None:
+    params_file = tmp_path / "params.yaml"
+    params_file.write_text(config.dump_params(config.compose(TINY_ZOO_OVERRIDES)))
+    metrics, record = tmp_path / "khanna_fcn.json", tmp_path / "timings" / "khanna_fcn.json"
+    argv = ["zoo_train", "khanna_fcn", "--store", str(store_dir), "--params", str(params_file)]
+    argv += ["--out", str(tmp_path / "zoo"), "--metrics", str(metrics), "--no-progress"]
+    assert cli_main([*argv, "--timings", str(record)]) == 0
+    _no_clock_nor_rule(json.loads(metrics.read_text()))
+    timed = json.loads(record.read_text())
+    assert timed["stage"] == "zoo_train@khanna_fcn"
+    assert timed["seconds"]["total"] >= timed["seconds"]["fit"] > 0
+    assert (tmp_path / "zoo" / "model.pt").is_file()
 
 
 @pytest.mark.parametrize("flag", ["--store", "--work-dir", "--live-dir", "--params"])
@@ -213,6 +240,10 @@ def test_multirun_grid_and_aggregation(store_dir: Path, tmp_path: Path) -> None:
     assert done.returncode == 0, done.stderr[-2000:]
     jobs = sorted(sweep.glob("*/metrics.json"))
     assert [json.loads(j.read_text())["model"] for j in jobs] == ["paper_fcn", "khanna_fcn"]
+    for job in jobs:  # what an evaluation of the job's export needs, beside it
+        _no_clock_nor_rule(json.loads(job.read_text()))
+        assert (job.parent / "model" / "model.pt").is_file()
+        assert json.loads((job.parent / VAL_ATTEMPTS).read_text())["val_attempt_ids"]
     assert yaml.safe_load((sweep / "multirun.yaml").read_text())["hydra"]["mode"] == "MULTIRUN"
     assert cli_main(["train_aggregate", str(sweep), "--out", str(sweep)]) == 0
     summary = (sweep / "summary.md").read_text()

@@ -80,3 +80,13 @@ def test_the_section_tables_the_reported_metrics_per_arm() -> None:
         "| paper_stream | 2 | 0.5 ± 0.01 |\n"
         "| paper_windows | 1 | 0.6123 |\n"
     )
+
+
+def test_the_table_quotes_no_seconds_even_where_a_summary_has_them() -> None:
+    """Seconds are the timings record's (decision 0040): an older summary with the arms'
+    fit seconds still gives a table without them."""
+    metrics = _metrics()
+    for c in metrics["ablation_summary"]["configurations"]:
+        c |= {"fit_wall_s_mean": 40.5, "fit_wall_s_sd": 1.0}
+    (section,) = ablation.fragment(metrics, PARAMS).sections
+    assert "fit_wall_s" not in section.markdown and "40.5" not in section.markdown

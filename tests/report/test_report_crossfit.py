@@ -36,8 +36,8 @@ def _calibrator(method: str, slope: float = 1.0, intercept: float = 0.0) -> dict
     }
 
 
-def _fold(train: int, wall: float) -> dict[str, Any]:
-    return {"held_out_attempts": 10, "train_attempts": train, "val_attempts": 6, "fit_wall_s": wall}
+def _fold(train: int) -> dict[str, Any]:
+    return {"held_out_attempts": 10, "train_attempts": train, "val_attempts": 6}
 
 
 def _metrics() -> dict[str, Any]:
@@ -49,7 +49,7 @@ def _metrics() -> dict[str, Any]:
         "attempts": 30,
         "failures": 12,
         "windows": 4000,
-        "fold": [_fold(18, 4.2), _fold(18, 9.6), _fold(17, 6.0)],
+        "fold": [_fold(18), _fold(18), _fold(17)],
         "oof": {"window_auc": 0.61, "attempt_auc": 0.66},
         "calibration": {
             "weighting": "attempt",
@@ -67,7 +67,6 @@ def _metrics() -> dict[str, Any]:
                 "cross_fitted": _scores(0.22, 0.15),
             },
         },
-        "wall_s": {"total": 90.4},
     }
 
 
@@ -102,11 +101,13 @@ def test_the_section_says_the_fold_models_are_ci_sized_stand_ins() -> None:
     (section,) = crossfit.fragment({"crossfit": _metrics()}, PARAMS).sections
     assert section.title == "Cross-fitting and calibration (stage crossfit@paper_fcn)"
     text = section.markdown
-    assert "Out-of-fold AUC 0.610 per window, 0.660 per attempt; 90 s in all." in text
+    assert (
+        "Out-of-fold AUC 0.610 per window, 0.660 per attempt (training seconds: docs/timings.md)."
+    ) in text
     assert (
         "The fold models are CI-sized stand-ins (zoo.crossfit.budget: train.max_attempts 24, "
         "train.trainer.max_epochs 2; each fold model trained on 17–18 attempts (6 more for "
-        "its checkpoint) in 4–10 s), not the paper-size detector of the train stage: these "
+        "its checkpoint)), not the paper-size detector of the train stage: these "
         "numbers show the cross-fitting and calibration machinery at work, not a detector "
         "to report."
     ) in text
@@ -120,14 +121,14 @@ def test_the_section_says_the_fold_models_are_ci_sized_stand_ins() -> None:
 
 def test_without_a_budget_the_fold_models_are_not_called_stand_ins() -> None:
     metrics = copy.deepcopy(_metrics())
-    metrics["fold"] = [_fold(150, 600.0)] * 3
+    metrics["fold"] = [_fold(150)] * 3
     params = {"zoo": {"crossfit": {"budget": {}}}}
     frag = crossfit.fragment({"crossfit": metrics}, params)
     text = frag.sections[0].markdown
     assert "stand-in" not in text and "CI-sized" not in text
     assert (
         "The fold models are trained as the zoo trains paper_fcn (zoo.crossfit.budget is "
-        "empty; each fold model trained on 150 attempts (6 more for its checkpoint) in 600 s)."
+        "empty; each fold model trained on 150 attempts (6 more for its checkpoint))."
     ) in text
     assert frag.rows[0].note.endswith("fold models trained as the zoo trains the model")
 

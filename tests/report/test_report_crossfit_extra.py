@@ -34,7 +34,6 @@ METRICS = {
     "oof": {"base": {"window_auc": 0.815}, "extra": {"window_auc": 0.83}},
     "training": _part(249, 56.8, 54.0, (-2.8, -5.0, -0.5)),
     "verification": _part(241, 74.0, 75.0, (1.0, -4.0, 6.0)),
-    "wall_s": {"total": 780.0, "folds_fit": [140.2, 536.0, 139.0]},
 }
 
 
@@ -56,4 +55,4 @@ def test_the_rows_and_their_verdicts() -> None:
     assert "not distinguishable" in rows["extra_data_vs_base_eq1_s"].note
     (section,) = frag.sections
     assert "| training | 249 | 56.8 [51.8, 61.8] | 54.0 [49.0, 59.0] | -2.8 |" in section.markdown
-    assert "Training cost here: fold fits 14 min in all, 139–536 s each." in section.markdown
+    assert "differences paired." in section.markdown and "Training cost" not in section.markdown

@@ -30,13 +30,11 @@ METRICS = {
         "sim_successes": 125,
         "epochs": 60,
         "best_epoch": 41,
-        "fit_wall_s": 102.7,
         "val_window_auc": 0.97,
     },
     "oof": {"base": {"window_auc": 0.815}, "pretrained": {"window_auc": 0.79}},
     "training": _part(249, 56.8, 59.0, (2.2, 0.4, 4.1)),
     "verification": _part(241, 74.0, 73.0, (-1.0, -6.0, 4.0)),
-    "wall_s": {"total": 900.0, "folds_fit": [130.0, 150.4, 140.0]},
 }
 
 
@@ -63,5 +61,5 @@ def test_the_rows_and_their_verdicts() -> None:
     assert "| verification | 241 | 74.0 [69.0, 79.0] | 73.0 [68.0, 78.0] | -1.0 |" in (
         section.markdown
     )
-    assert "Training cost here: fold fits 7 min in all, 130–150 s each." in section.markdown
-    assert "60 epochs there (103 s), best at 41" in section.markdown
+    assert "60 epochs there, best at 41" in section.markdown
+    assert " s)" not in section.markdown.split("|")[0]  # no seconds: the timings table's

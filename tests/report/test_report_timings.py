@@ -50,7 +50,9 @@ def test_training_seconds_reach_no_hashed_output() -> None:
     metrics = stage.read_inputs(_report_inputs())
     params = config.load_params(PROJECT_ROOT / "params.yaml")
     shifted = {key: _shift_clock(m) for key, m in metrics.items()}
-    assert shifted != metrics  # the inputs do carry seconds: the check can fail
+    for m in shifted.values():  # seconds a stage might add back, which no row may quote
+        m["wall_s"] = {"total": 123.0}
+    assert shifted != metrics
     before, after = _hashed(metrics, params), _hashed(shifted, params)
     names = ("results.json", "metrics.json", "headline.json")
     for name, a, b in zip(names, before, after, strict=True):

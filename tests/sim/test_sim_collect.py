@@ -219,11 +219,15 @@ def test_closed_loop_on_a_tiny_config(tmp_path: Path) -> None:
         str(tmp_path / "closed_loop_raw"),
         "--params",
         str(params_path),
+        "--timings",
+        str(tmp_path / "timings.json"),
         "--no-progress",
     ]
     assert main(argv) == 0
     assert (tmp_path / "model" / "model.pt").is_file()
     metrics = json.loads(out.read_text())
+    assert "wall" not in out.read_text()  # the seconds are the timings record's
+    assert json.loads((tmp_path / "timings.json").read_text())["seconds"]["episodes"] > 0
     assert metrics["reactive"]["episodes"] == 2 and metrics["preemptive"]["episodes"] == 2
     conf = metrics["reactive"]["confusion"]
     assert sum(conf["counts"].values()) == conf["attempts"] >= 2

@@ -56,13 +56,14 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     stats = ["--experiment-stats", str(root / "missing.json")]  # measured makespan optional
     for name in MODELS:  # CI-sized cross-fits: 3 folds and the refit
         cf = ["crossfit", name, *p, "--out", str(root / "cf" / name)]
-        cf += ["--traces", str(root / "cf_traces" / f"{name}_oof.npz")]
-        cf += ["--metrics", str(root / f"{name}_cf.json"), "--work-dir", str(root / "ck" / name)]
-        assert main(cf) == 0
+        assert main([*cf, "--work-dir", str(root / "ck" / name)]) == 0
         assert (root / "ck" / name).is_dir()  # dvc.yaml's persist output, even for MiniRocket
+        ev = ["crossfit_eval", name, *p[:4], "--models", str(root / "cf" / name)]
+        ev += ["--traces", str(root / "cf_traces" / f"{name}_oof.npz")]
+        assert main([*ev, "--metrics", str(root / f"{name}_cf.json")]) == 0
     zoo = ["zoo", *p, "--zoo-dir", str(root / "zoo")]
     zoo += ["--crossfit-dir", str(root / "cf"), "--crossfit-traces", str(root / "cf_traces")]
-    assert main([*zoo, *stats, *out]) == 0
+    assert main([*zoo, *stats, *out, "--timings", str(root / "timings" / "zoo.json")]) == 0
     return root
 
 
@@ -72,6 +73,9 @@ ENTRIES = [f"{m}{d}" for m in MODELS for d in ("", "@ensemble", "@refit")]
 def test_zoo_outputs(run_dir: Path) -> None:
     metrics = json.loads((run_dir / "zoo.json").read_text())
     assert list(metrics["models"]) == ENTRIES
+    assert "wall_s" not in json.dumps(metrics)  # the seconds are the timings record's
+    seconds = json.loads((run_dir / "timings" / "zoo.json").read_text())["seconds"]
+    assert list(seconds) == [*ENTRIES, "total"] and seconds[ENTRIES[0]]["total"] > 0
     rows = list(csv.DictReader((run_dir / "zoo.csv").open()))
     policies = ("paper", "cv", "stop", "stop_commit", "stop_issue", "stop_issue_commit",
                 "stop_cal", "stop_commit_cal", "timed_threshold")  # fmt: skip

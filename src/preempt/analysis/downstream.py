@@ -1,15 +1,15 @@
 """What a trained detector buys downstream: the paper's rule and Eq. 1 on held-out attempts.
 
 Per-window and per-attempt AUCs say how well a network ranks windows; the paper's point
-is the makespan. So every training run (stage `train` and each Hydra job) also runs the
-trained detector with the paper's early-failure rule (params `detect`) on
+is the makespan. So an evaluation stage (`ablation_eval`: every job of the training
+ablation) runs an exported detector (`preempt.detect.scorer.load_scorer`, its decision
+period included) with the paper's early-failure rule (params `detect`) on
 
-- the validation attempts (the held-out 20 % of the `training` experiment, the data the
-  best checkpoint was chosen on), keys `val_detect_*`, `val_eq1_*`: what the ablation
-  compares;
-- optionally the `detect.experiment` attempts (reactive verification), keys `test_*`:
-  the held-out *test* set, never used for training or selection; reported, not compared
-  on.
+- the validation attempts (the held-out share of the `training` experiment, the data the
+  best checkpoint was chosen on, as the fit recorded them), keys `val_detect_*`,
+  `val_eq1_*`: what the ablation compares;
+- the `detect.experiment` attempts (reactive verification), keys `test_*`: the held-out
+  *test* set, never used for training or selection; reported, not compared on.
 
 From the decisions: the confusion counts (TP, FN, TN, FP, NCS, NCF), MTS, MTF, MTN, and
 Eq. 1's predicted preemptive makespan in the form of results row
@@ -30,28 +30,9 @@ from preempt.columns import OUTCOMES as CELLS
 from preempt.detect.confusion import Confusion
 from preempt.detect.offline import decide
 from preempt.detect.rule import DecisionRule
-from preempt.detect.scorer import TorchScorer
 from preempt.makespan.measured import eq1_prediction, eq9_forms, positive
 
 log = logging.getLogger(__name__)
-
-#: the downstream keys of one scope (prefix `val_` or `test_`), for tables
-KEYS = (
-    *(f"detect_{c}" for c in CELLS),
-    "detect_mts_s",
-    "detect_mtf_s",
-    "detect_mtn_s",
-    "eq1_preemptive_s",
-    "eq9_reactive_s",
-    "eq1_saving_pct",
-)
-
-
-def scorer_of(lit: Any) -> Any:
-    """The trained LightningModule as a `preempt.detect` scorer (normalisation included)."""
-    mean = lit.channel_mean.detach().flatten().cpu().numpy()
-    std = lit.channel_std.detach().flatten().cpu().numpy()
-    return TorchScorer(lit.model, mean, std)
 
 
 def makespans(conf: Confusion) -> dict[str, float | None]:
@@ -93,40 +74,26 @@ def evaluate_set(
 
 
 def evaluate(
-    params: dict[str, Any], store: Any, lit: Any, val_attempt_ids: np.ndarray
+    params: dict[str, Any], store: Any, scorer: Any, val_attempt_ids: np.ndarray
 ) -> dict[str, Any]:
-    """Downstream metrics of a trained torch detector (see the module docstring).
-
-    `train.downstream` (absent = both on): `validation` and `test` switch the two sets.
-    Models that validate on strided windows (the recurrent and transformer rivals) are
-    skipped: the rule needs every stride-1 window, which they do not compute cheaply.
-    """
-    cfg = params["train"]["downstream"]
-    stride = int(params["model"]["val_stride"])
-    if stride != 1:
-        log.info(
-            "downstream: %s validates at stride %d; rule not run", params["model"]["name"], stride
-        )
-        return {}
-    scorer = scorer_of(lit)
+    """Downstream metrics of a detector `scorer` (see the module docstring): the rule of
+    params `detect` on the validation attempts and on `detect.experiment`."""
     det = params["detect"]
+    experiment = str(det["experiment"])
     out: dict[str, Any] = {
         "detect_threshold": float(det["threshold"]),
         "detect_inclusive": bool(det["inclusive"]),
+        **evaluate_set(params, store, scorer, val_attempt_ids, "val_"),
+        "test_experiment": experiment,  # held out: never used for training or selection
+        **evaluate_set(params, store, scorer, store.ids(experiment), "test_"),
     }
-    if cfg["validation"]:
-        out |= evaluate_set(params, store, scorer, val_attempt_ids, "val_")
-    if cfg["test"]:
-        experiment = str(det["experiment"])
-        out["test_experiment"] = experiment  # held out: never used for training or selection
-        out |= evaluate_set(params, store, scorer, store.ids(experiment), "test_")
     log.info(
         "downstream (rule P > %s): validation Eq. 1 %s s (Eq. 9 %s s); test (%s) Eq. 1 %s s",
         det["threshold"],
-        _fmt(out.get("val_eq1_preemptive_s")),
-        _fmt(out.get("val_eq9_reactive_s")),
-        out.get("test_experiment", "-"),
-        _fmt(out.get("test_eq1_preemptive_s")),
+        _fmt(out["val_eq1_preemptive_s"]),
+        _fmt(out["val_eq9_reactive_s"]),
+        experiment,
+        _fmt(out["test_eq1_preemptive_s"]),
     )
     return out
 

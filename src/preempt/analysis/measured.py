@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import logging
-import math
 from pathlib import Path
 from typing import Any
 
@@ -56,14 +55,3 @@ def measured_makespans(stats: dict[str, Any] | None) -> dict[str, Any]:
     if "conventions" in stats:
         out["conventions"] = stats["conventions"]
     return out
-
-
-def json_safe(obj: Any) -> Any:
-    """`obj` with every non-finite float replaced by None (tuples become lists)."""
-    if isinstance(obj, dict):
-        return {k: json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj

@@ -32,9 +32,9 @@ from typing import Any
 
 import numpy as np
 
+from preempt.data.index import cv_folds, ranges
 from preempt.detect.rule import NEG, NONE, POS
 from preempt.makespan.measured import eq1_args, eq1_forms
-from preempt.training.data import ranges
 
 #: grid cells whose Eq. 1 is undefined (no success would ever end the episode) get this
 INFEASIBLE = np.inf
@@ -198,21 +198,6 @@ def grid_makespan(
     args = eq1_args(rate, mts, mtf, mtn, mtn_if_no_neg_s=0.0)
     value = eq1_forms(args, ["derived_step1"])["derived_step1"]
     return np.where((rate["tp"] + rate["ncs"] > 0) & np.isfinite(value), value, INFEASIBLE)
-
-
-def cv_folds(success: np.ndarray, k: int, seed: int) -> np.ndarray:
-    """Fold id (0..k-1) per attempt: seeded, stratified by outcome, sizes within one."""
-    s = np.asarray(success, dtype=bool)
-    if k < 2 or k > s.size:
-        raise ValueError(f"folds = {k}: need 2 <= folds <= attempts ({s.size})")
-    rng = np.random.default_rng(seed)
-    fold = np.empty(s.size, dtype=np.int64)
-    start = 0
-    for stratum in (True, False):  # deal each stratum round-robin, continuing the count
-        members = rng.permutation(np.flatnonzero(s == stratum))
-        fold[members] = (start + np.arange(members.size)) % k
-        start += members.size
-    return fold
 
 
 def argmin_cell(values: np.ndarray) -> tuple[int, int]:

@@ -26,7 +26,6 @@ import numpy as np
 
 from preempt import config
 from preempt.analysis import intervals, policies
-from preempt.analysis.measured import json_safe
 from preempt.analysis.select import (
     Grid,
     Traces,
@@ -42,6 +41,7 @@ from preempt.data.episodes import group_episodes
 from preempt.detect.confusion import Confusion, durations
 from preempt.detect.offline import start_indices, stream_traces
 from preempt.detect.rule import DecisionRule
+from preempt.io import json_safe
 from preempt.makespan.measured import eq1_prediction
 from preempt.training.data import WindowDataModule
 

@@ -16,7 +16,7 @@ are not finite, which `ScoringError` refuses instead of counting every attempt a
 "never classified".
 
 Example:
-  scorer = BoundedScorer(load_scorer("models/model.pt"))
+  scorer = BoundedScorer(load_scorer("models/train/model.pt"))
   probs = scorer.stream_probs(ft)
 """
 

@@ -1,4 +1,5 @@
-"""fig_ablation: the training ablation (stage `ablation`), every seed and every paired difference.
+"""fig_ablation: the training ablation (stages `ablation`, `ablation_eval`), every seed and
+every paired difference.
 
 Inputs: `summary` = `metrics/ablation/summary.json` (`preempt.training.aggregate`: one
 record per configuration with `<metric>_mean` / `_sd`, and every job's row) and
@@ -48,12 +49,12 @@ def read_summary(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(Path(path).read_text())
     except (OSError, json.JSONDecodeError) as err:
-        msg = f"{path}: not readable JSON ({err}); rerun `dvc repro ablation`"
+        msg = f"{path}: not readable JSON ({err}); rerun `dvc repro ablation_eval`"
         raise FigureInputError(msg) from err
     if not isinstance(data, dict) or not data.get("configurations") or "jobs" not in data:
         raise FigureInputError(
             f"{path}: expected {{'configurations': [...], 'jobs': [...]}} "
-            "(preempt train_aggregate / ablation)"
+            "(preempt train_aggregate / ablation_eval)"
         )
     return data
 

@@ -4,7 +4,7 @@ The paper's Fig. 5A-C show forces (top), torques (middle) and the classifier's o
 (bottom) of an attempt that stayed "unclassified" (A), a true negative (B) and a false
 positive (C), forces and torques normalised, with prediction starting only after the
 first full window. Here the classifier is the one the train stage exported
-(`models/model.pt`), run by the detect stage's offline detector
+(`models/train/model.pt`), run by the detect stage's offline detector
 (`preempt.detect.offline`) on the held-out reactive experiment: one probability per
 20 ms step from the first full window after contact to the attempt's end.
 

@@ -7,8 +7,9 @@ stages are generated from it (`preempt figure_stages`, decision 0003), and
 A figure's module exposes `draw(name, inputs, out, style, params) -> {format: path}`;
 one module may draw several figures (the four chains, the three Fig. 5A-C of ours).
 Modules are named here, not imported: `preempt figure` imports only the module of the
-figure it draws, so a figure's stage depends on that module's code and not on every
-figure's (the generated deps are the static import closure of both, checked by a test).
+figure it draws, so drawing one figure does not import every figure's code (torch,
+MuJoCo, the simulator). Each stage's code dependency is the package `src/preempt`
+(decision 0041), which covers whatever a figure's module imports.
 
 `inputs` maps each `--input KEY` to the path its stage passes, as dvc.yaml writes it
 (`${dataset.store}` is the store of the chosen dataset); every key is required.
@@ -57,7 +58,7 @@ _EPISODES = ("stats.time_source", "stats.sd_ddof", "data.sample_period_s")
 _DECISIONS = "metrics/detect_decisions.csv"
 _OURS = Figure(
     "our_traces",
-    {"store": STORE, "model": "models", "decisions": _DECISIONS},
+    {"store": STORE, "model": "models/train", "decisions": _DECISIONS},
     ("detect", "data.window", "data.sample_period_s", "stats.time_source"),
     width="single",
 )

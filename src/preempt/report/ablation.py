@@ -1,10 +1,10 @@
-"""Results rows and section of stage `ablation`: paired arm differences and the arm table.
+"""Results rows and section of the training ablation: paired arm differences, the arm table.
 
-Reads the stage's `metrics/ablation/comparison.json` (`metrics["ablation_comparison"]`:
-the paired comparisons of `preempt.analysis.ablation`) and `metrics/ablation/summary.json`
-(`metrics["ablation_summary"]`: mean ± SD per arm), and params `ablation` for the budget
-every note states. Rows `ablation_<id>_<metric>_diff` are alternative - baseline, mean
-over seeds.
+Reads stage `ablation_eval`'s `metrics/ablation/comparison.json`
+(`metrics["ablation_comparison"]`: the paired comparisons of `preempt.analysis.ablation`)
+and `metrics/ablation/summary.json` (`metrics["ablation_summary"]`: mean ± SD per arm),
+and params `ablation` for the budget every note states. Rows
+`ablation_<id>_<metric>_diff` are alternative - baseline, mean over seeds.
 """
 
 from __future__ import annotations
@@ -42,7 +42,6 @@ SHOWN = (
     "test_eq1_preemptive_s",
     "best_epoch",
     "global_steps",
-    "fit_wall_s",
 )
 
 

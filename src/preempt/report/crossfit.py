@@ -52,10 +52,7 @@ def _folds_text(summary: dict[str, Any]) -> str:
     folds = summary["fold"]
     train = _span([f["train_attempts"] for f in folds], "d")
     val = _span([f["val_attempts"] for f in folds], "d")
-    wall = _span([f["fit_wall_s"] for f in folds], ".0f")
-    return (
-        f"each fold model trained on {train} attempts ({val} more for its checkpoint) in {wall} s"
-    )
+    return f"each fold model trained on {train} attempts ({val} more for its checkpoint)"
 
 
 def _budget(params: dict[str, Any]) -> dict[str, Any]:
@@ -143,7 +140,7 @@ def _section(summary: dict[str, Any], params: dict[str, Any]) -> Section:
         f"training attempts ({summary['failures']} failures): every attempt scored by the "
         "fold model that never saw it. Out-of-fold AUC "
         f"{_s(auc['window_auc'], '.3f')} per window, {_s(auc['attempt_auc'], '.3f')} per "
-        f"attempt; {summary['wall_s']['total']:.0f} s in all. Scores cross-fitted: each fold's "
+        "attempt (training seconds: docs/timings.md). Scores cross-fitted: each fold's "
         "windows calibrated by a calibrator fitted on the other folds' windows "
         f"({cal['weighting']} weighting, ECE over {cal['bins']} bins); the calibrator column "
         "is the one fitted on all out-of-fold windows. Lower is better; a constant P(failure) "
@@ -174,15 +171,15 @@ def others(metrics: dict[str, Any]) -> list[dict[str, Any]]:
 
 
 def _model_line(summary: dict[str, Any]) -> str:
-    """One model's row of the comparison: AUCs, wall time, cross-fitted window Brier per
-    method and the method with the lowest."""
+    """One model's row of the comparison: AUCs, cross-fitted window Brier per method and
+    the method with the lowest."""
     cal, auc = summary["calibration"], summary["oof"]
     brier = {m: cal[m]["cross_fitted"]["window"]["brier"] for m in methods(cal)}
     ece = {m: cal[m]["cross_fitted"]["window"]["ece"] for m in methods(cal)}
     best = min(brier, key=lambda m: brier[m])
     cells = " | ".join(f"{_s(brier[m], '.3f')} / {_s(ece[m], '.3f')}" for m in brier)
     return (
-        f"| {summary['model']} | {summary['attempts']} | {summary['wall_s']['total'] / 60:.0f} | "
+        f"| {summary['model']} | {summary['attempts']} | "
         f"{_s(auc['window_auc'], '.3f')} | {_s(auc['attempt_auc'], '.3f')} | {cells} | "
         f"{ROW_NAME.get(best, best)} |"
     )
@@ -198,8 +195,8 @@ def _comparison(summaries: list[dict[str, Any]]) -> Section:
         f"({summaries[0]['calibration']['weighting']} weighting). The zoo's NAME@ensemble and "
         "NAME@refit rows choose their rules, policies and calibration on these traces.",
         "",
-        f"| model | attempts | wall (min) | window AUC | attempt AUC | {head} | lowest Brier |",
-        "|---|---|---|---|---|" + "---|" * len(names) + "---|",
+        f"| model | attempts | window AUC | attempt AUC | {head} | lowest Brier |",
+        "|---|---|---|---|" + "---|" * len(names) + "---|",
         *(_model_line(s) for s in summaries),
     ]
     return Section("Cross-fits of every zoo model", "\n".join(lines))

@@ -28,14 +28,12 @@ PRETRAINED = Arm(
 )
 
 
-def _source(m: dict[str, Any], seconds: bool = False) -> str:
-    """Where the pretrained weights come from; the training seconds only where asked (the
-    results.md text), never in a row, which the golden check hashes across machines."""
+def _source(m: dict[str, Any]) -> str:
+    """Where the pretrained weights come from (no seconds: they are the timings table's)."""
     p = m["pretrain"]
-    took = f" ({p['fit_wall_s']:.0f} s)" if seconds else ""
     return (
         f"{p['sim_attempts']} simulated training attempts ({p['sim_successes']} successes) "
-        f"of stage collect; {p['epochs']} epochs there{took}, best at "
+        f"of stage collect; {p['epochs']} epochs there, best at "
         f"{p['best_epoch']}, window AUC {fmt_s(p.get('val_window_auc'), '.3f')} on its own "
         "simulated validation attempts"
     )
@@ -54,9 +52,8 @@ def _rows(m: dict[str, Any]) -> list[Row]:
 
 
 def _section(m: dict[str, Any]) -> Section:
-    source = _source(m, seconds=True)
     intro = (
-        f"Pretraining {m['model']} on the simulator (issue 17's ablation): {source}. "
+        f"Pretraining {m['model']} on the simulator (issue 17's ablation): {_source(m)}. "
         f"Its weights start every fold's fit of the same {m['folds']}-fold cross-fit as "
         "stage crossfit's, with the same epochs on the real attempts; the standardisation "
         "is each fold's own. Both cross-fits score the same training attempts out of fold "

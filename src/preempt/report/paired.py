@@ -82,15 +82,6 @@ def comparison_rows(m: dict[str, Any], arm: Arm) -> list[Row]:
     ]
 
 
-def fold_span(m: dict[str, Any]) -> str:
-    """The fold fits' training time, in all and its span (a fold sharing the cores shows
-    as the slow end); training seconds, which a resumed fit keeps."""
-    fits = m["wall_s"].get("folds_fit") or []
-    if not fits:
-        return "no fold times"
-    return f"fold fits {sum(fits) / 60:.0f} min in all, {min(fits):.0f}–{max(fits):.0f} s each"
-
-
 def comparison_table(m: dict[str, Any], arm: Arm) -> list[str]:
     """Eq. 1 of base and arm and their paired difference, training and verification."""
     base, other = arm.columns
@@ -110,10 +101,9 @@ def comparison_table(m: dict[str, Any], arm: Arm) -> list[str]:
 
 
 def comparison_section(m: dict[str, Any], arm: Arm, title: str, intro: str) -> Section:
-    """`intro`, the shared method and cost sentence, then `comparison_table`."""
+    """`intro`, the shared method sentence, then `comparison_table`."""
     lines = [
-        f"{intro} The paper's rule throughout (nothing chosen), differences paired. "
-        f"Training cost here: {fold_span(m)}.",
+        f"{intro} The paper's rule throughout (nothing chosen), differences paired.",
         "",
         *comparison_table(m, arm),
     ]

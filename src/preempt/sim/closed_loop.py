@@ -228,8 +228,9 @@ def closed_loop(
     workers: int | None = None,
     progress: bool = True,
     preemptive_raw: Path | None = None,
-) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame]:
-    """Train, run both policies, compare: (metrics, per-episode, per-attempt tables).
+) -> tuple[dict[str, Any], pd.DataFrame, pd.DataFrame, dict[str, float]]:
+    """Train, run both policies, compare: (metrics, per-episode, per-attempt tables, the
+    seconds for the timings record: never in the metrics, which are hashed).
 
     With `preemptive_raw`, the preemptive episodes are also written there in the
     dataset's layout (the simulated preemptive verification experiment of `-S
@@ -272,20 +273,24 @@ def closed_loop(
     metrics = {
         "detector": {
             "model": cl.model["name"],
-            "train": {k: v for k, v in train_metrics.items() if not isinstance(v, list)},
-            "fit_wall_s": t_train,
+            "train": {
+                k: v
+                for k, v in train_metrics.items()
+                if not isinstance(v, list) and "wall" not in k
+            },
         },
         **_policy_metrics(reactive, preemptive, table),
-        "timing": {
-            "episodes_wall_s": t_run,
-            "simulated_s": sim_seconds,
-            "workers": n_workers,
-            "realtime_factor_per_worker": sim_seconds / max(t_run * n_workers, 1e-9),
-        },
+        "timing": {"simulated_s": sim_seconds, "workers": n_workers},
         "seeds": {"episodes": cl.seed, "training": params["seed"]},
     }
     attempts = pd.concat(
         [attempt_table(reactive, "reactive"), attempt_table(preemptive, "preemptive")],
         ignore_index=True,
     )
-    return metrics, table, attempts
+    seconds = {
+        "total": time.perf_counter() - t0,
+        "detector_fit": t_train,
+        "episodes": t_run,
+        "realtime_factor_per_worker": sim_seconds / max(t_run * n_workers, 1e-9),
+    }
+    return metrics, table, attempts, seconds

@@ -1,4 +1,4 @@
-"""Stage `ablation`: a Hydra sweep of the training over arms x seeds, then the table.
+"""Stage `ablation`: the training ablation's fits, one Hydra sweep over arms x seeds.
 
 The grid is params `ablation` (conf/ablation/<name>.yaml): each arm is a config of
 conf/ablation/arm/ (a model, a sampling, the arm's epoch budget from
@@ -7,16 +7,16 @@ conf/ablation/arm/ (a model, a sampling, the arm's epoch budget from
     python -m preempt.stages.train -m ablation=<name> +ablation/arm=A,B,... seed=0,1,... \\
         +store=<store> hydra.sweep.dir=<runs> [hydra/launcher=joblib_local]
 
-(so the jobs compose conf/, like any sweep; `ablation.name` picks the budget), and
-`preempt.training.aggregate` tabulates it into `--out` (summary.{csv,json,md}: mean ± SD
-over seeds, including the downstream makespan of `preempt.analysis.downstream`). Each
-`ablation.compare` entry is a paired comparison of two arms by seed
-(`preempt.analysis.ablation`), written to comparison.json; the report stage's rows
-`ablation_<id>_*` are `preempt.report.ablation`'s.
+(so the jobs compose conf/, like any sweep; `ablation.name` picks the budget). Each job
+fits and exports into its folder of --runs: model/ (model.pt, detector.onnx),
+metrics.json (the fit's own numbers) and val_attempts.json (the attempts it was selected
+on). It only fits (decision 0040): stage `ablation_eval` runs the paper's rule on every
+job's exported model and tabulates and compares the arms; the seconds (the sweep's and
+each job's fit) go to --timings.
 
 Example:
   preempt ablation --store data/store --params params.yaml --runs runs/ablation \\
-      --out metrics/ablation
+      --timings metrics/timings/ablation.json
 """
 
 from __future__ import annotations
@@ -27,31 +27,28 @@ import logging
 import os
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
 
-from preempt import config, io
-from preempt.analysis.ablation import compare
+from preempt import config, io, timings
 from preempt.stages import add_paths
-from preempt.training.aggregate import load_jobs, write_summary
 
 log = logging.getLogger(__name__)
 
 #: sections of params.yaml whose values are passed to every job (the jobs compose conf/,
-#: so a `dvc exp run -S detect.threshold=...` reaches them only this way)
-PINNED = ("ablation", "detect", "stats.time_source", "data.window", "data.sample_period_s")
+#: so a `dvc exp run -S ablation.max_attempts=...` reaches them only this way)
+PINNED = ("ablation", "data.window")
 
 
 #: the stage's outputs (flag -> help), after --store and --params
-OUTPUTS = {
-    "--runs": "Hydra sweep folder (replaced if preempt wrote it, or with --force)",
-    "--out": "folder of summary.* and comparison.json",
-}
+OUTPUTS = {"--runs": "Hydra sweep folder (replaced if preempt wrote it, or with --force)"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_paths(parser, OUTPUTS)
+    parser.add_argument("--timings", type=Path, help=timings.HELP)
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
@@ -109,24 +106,28 @@ def sweep_command(
     return cmd
 
 
+def job_seconds(folder: Path) -> dict[str, Any]:
+    """Each job's recorded seconds in `folder` (`+timings=`), by job number."""
+    records = sorted(folder.glob("*.json"), key=lambda f: int(f.stem))
+    return {f.stem: json.loads(f.read_text())["seconds"] for f in records}
+
+
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
     ablation = config.section(params, "ablation")
     io.check_distinct([args.runs], [args.store, args.params])
-    io.check_files_dir(args.out)
     io.reset_dir(args.runs, force=args.force)  # never mix jobs of two runs
     cmd = sweep_command(ablation, args.store, args.runs, pinned_overrides(params))
-    log.info("ablation: %s", " ".join(cmd))
-    t0 = time.perf_counter()
     env = os.environ | {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
-    subprocess.run(cmd, check=True, env=env)
-    wall = time.perf_counter() - t0
-    jobs = load_jobs(args.runs)
-    write_summary(jobs, args.out, png=False)
-    comparisons = compare(jobs, list(ablation["compare"]))
-    io.write_json(
-        args.out / "comparison.json",
-        {"ablation": ablation["name"], "sweep_wall_s": wall, "comparisons": comparisons},
-    )
-    log.info("ablation: %d jobs in %.0f s -> %s", len(jobs), wall, args.out)
+    with tempfile.TemporaryDirectory(prefix="ablation-timings-") as jobs:
+        if args.timings is not None:
+            cmd.append(f"+timings={jobs}")
+        log.info("ablation: %s", " ".join(cmd))
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, env=env)
+        wall = time.perf_counter() - t0
+        if args.timings is not None:
+            seconds = {"total": wall, "jobs": job_seconds(Path(jobs))}
+            timings.record(args.timings, "ablation", seconds)
+    log.info("ablation: the sweep took %.0f s -> %s", wall, args.runs)
     return 0

@@ -13,7 +13,7 @@ Without --model only the authors' detector is reconstructed. The report stage tu
 the metrics into rows (`preempt.report.detect`).
 
 Example:
-  preempt detect --store data/store --model models/model.pt --params params.yaml \\
+  preempt detect --store data/store --model models/train/model.pt --params params.yaml \\
       --experiment-stats metrics/experiment_stats.json --out metrics/detect.json \\
       --decisions metrics/detect_decisions.csv --headline metrics/detect_headline.json
 """
@@ -27,9 +27,10 @@ from typing import Any
 
 from preempt import config, io, outpaths
 from preempt.analysis.detect import evaluate
-from preempt.analysis.measured import json_safe, measured_makespans, measured_preemptive
+from preempt.analysis.measured import measured_makespans, measured_preemptive
 from preempt.detect.bounded import ScoringError
 from preempt.errors import UserError
+from preempt.io import json_safe
 from preempt.stages import add_paths
 from preempt.stages._inputs import load_model, load_stats, load_store
 

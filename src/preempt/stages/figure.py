@@ -7,7 +7,8 @@ required, no other is accepted, and each PATH must exist. dvc.yaml's figure stag
 generated from the same registry (`preempt figure_stages`; decision 0003).
 
 The drawing module is imported by the name the registry gives, after the arguments are
-read, so that a figure imports (and its stage depends on) its own drawing code only.
+read, so that a figure imports its own drawing code only (not every figure's torch,
+MuJoCo and simulator imports).
 
 Example:
   preempt figure fig6_sweep --out paper_figures/fig6_sweep --params params.yaml \\

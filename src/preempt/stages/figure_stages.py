@@ -1,10 +1,10 @@
 """Write dvc.yaml's figure stages from the figure registry (a tool, not a DVC stage).
 
-Run it after adding a figure to `preempt.figures.registry` or changing what a figure's
-code imports: it replaces the lines between dvc.yaml's two figure-stage marker lines by
-one stage per figure, with the static import closure of its code as dependencies
-(`preempt.figures.dvc_stages`; decision 0003). The outputs are the formats of params
-`figures.formats`. `--check` writes nothing and exits 1 if dvc.yaml differs.
+Run it after adding a figure to `preempt.figures.registry` or changing its inputs or
+params: it replaces the lines between dvc.yaml's two figure-stage marker lines by one
+stage per figure, depending on the figure's inputs and on the package `src/preempt`
+(`preempt.figures.dvc_stages`; decisions 0003 and 0041). The outputs are the formats of
+params `figures.formats`. `--check` writes nothing and exits 1 if dvc.yaml differs.
 
 Example:
   preempt figure_stages --dvc dvc.yaml --params params.yaml
@@ -23,7 +23,7 @@ log = logging.getLogger(__name__)
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--dvc", type=Path, required=True, help="dvc.yaml (next to src/)")
+    parser.add_argument("--dvc", type=Path, required=True, help="dvc.yaml")
     parser.add_argument("--params", type=Path, required=True, help="params.yaml")
     parser.add_argument("--check", action="store_true", help="only say whether it is current")
 
@@ -31,7 +31,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     outpaths.check({"--dvc": args.dvc}, inputs=[args.params])  # rewritten in place
     formats = tuple(config.section(config.load_params(args.params), "figures", "formats"))
-    stages = dvc_stages.figure_stages(args.dvc.resolve().parent, formats)
+    stages = dvc_stages.figure_stages(formats)
     current = args.dvc.read_text()
     try:
         wanted = dvc_stages.splice(current, dvc_stages.render(stages))

@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from preempt import config, io
+from preempt import config, io, timings
 from preempt.sim import closed_loop
 
 log = logging.getLogger(__name__)
@@ -43,6 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         default=None,
         help="also write the preemptive episodes here in the dataset's layout",
     )
+    parser.add_argument("--timings", type=Path, help=timings.HELP)
     parser.add_argument("--workers", type=int, default=None, help="override workers")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
@@ -59,7 +60,7 @@ def run(args: argparse.Namespace) -> int:
     io.check_distinct(folders, [args.raw])
     io.check_output_files(args.out, args.episodes, args.attempts)
     with io.output_dirs(*folders, force=args.force):  # refused before the hours of work
-        metrics, table, attempts = closed_loop.closed_loop(
+        metrics, table, attempts, seconds = closed_loop.closed_loop(
             params,
             args.raw,
             args.model_dir,
@@ -68,6 +69,8 @@ def run(args: argparse.Namespace) -> int:
             preemptive_raw=args.preemptive_raw,
         )
     io.write_json(args.out, metrics)
+    if args.timings is not None:
+        timings.record(args.timings, "sim_closed_loop", seconds)
     _write_csv(table, args.episodes)
     if args.attempts is not None:
         _write_csv(attempts, args.attempts)

@@ -7,11 +7,13 @@ conf/model/NAME.yaml, params `zoo.budgets.NAME` over the zoo's own `zoo.train`,
 throw-away work directory (no resume), and exports it as the train stage does:
 `model.pt` + `detector.onnx` (torch models) or `model.npz` (MiniRocket's fitted arrays,
 no pickle). The paper FCN is trained here too (zoo_train@paper_fcn), so that the zoo
-does not depend on the `train` stage's experiments.
+does not depend on the `train` stage's experiments. It only fits (decision 0040): the
+metrics JSON holds the fit's own numbers, the seconds go to --timings, and the zoo stage
+evaluates the exported model.
 
 Example:
   preempt zoo_train gru --store data/store --params params.yaml --out models_zoo/gru \\
-      --metrics metrics/zoo_train/gru.json
+      --metrics metrics/zoo_train/gru.json --timings metrics/timings/zoo_train@gru.json
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from preempt import config, io
+from preempt import config, io, timings
 from preempt.stages import add_paths
 from preempt.training.run import run_one
 from preempt.training.zoo_params import model_params
@@ -33,6 +35,7 @@ log = logging.getLogger(__name__)
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", help="zoo model (params zoo.models), e.g. gru")
     add_paths(parser, {"--out": "export folder, models_zoo/NAME", "--metrics": "metrics JSON"})
+    parser.add_argument("--timings", type=Path, help=timings.HELP)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
@@ -46,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
         io.output_dirs(args.out, force=args.force),
         tempfile.TemporaryDirectory(prefix=f"zoo-{args.name}-") as work,
     ):
-        metrics = run_one(
+        fitted = run_one(
             eff,
             args.store,
             Path(work),
@@ -55,11 +58,15 @@ def run(args: argparse.Namespace) -> int:
             live_dir=None,
             progress=not args.no_progress,
         )
+    total = time.perf_counter() - t0
+    if args.timings is not None:
+        seconds = {"fit": fitted.fit_s, "total": total}
+        timings.record(args.timings, f"zoo_train@{args.name}", seconds)
     log.info(
         "%s trained and exported to %s in %.0f s (val window AUC %s)",
         args.name,
         args.out,
-        time.perf_counter() - t0,
-        metrics.get("val_window_auc"),
+        total,
+        fitted.metrics.get("val_window_auc"),
     )
     return 0

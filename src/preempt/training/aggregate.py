@@ -7,15 +7,17 @@ arm `+ablation/arm=NAME` is labelled NAME; the model name where nothing is left)
 writes `<out>/summary.csv` (one row per configuration: n seeds, mean and SD of each
 metric), `summary.json` (the same plus every job's row), `summary.md` (mean ± SD) and
 `summary.png` (bars with SD whiskers). SD is the sample SD (ddof 1); with one seed it
-is left empty. The metrics include the downstream ones of `preempt.analysis.downstream`
-(the paper's rule and Eq. 1 on the validation attempts; `test_*` on the held-out
-reactive set) where the jobs report them.
+is left empty. A job's metrics are its fit's; stage `ablation_eval` adds to each row the
+evaluation of the job's exported model (`extra`: the paper's rule and Eq. 1 on the
+validation attempts; `test_*` on the held-out reactive set), which the table then
+includes. No seconds: they are the timings record's, not a result.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -61,15 +63,15 @@ METRICS = (
     "best_epoch",
     "global_steps",
     "parameters",
-    "fit_wall_s",
 )
 #: the override that names an ablation arm (conf/ablation/arm/NAME.yaml)
 ARM_OVERRIDE = "+ablation/arm="
 FIGURE_METRICS = ("val_window_auc", "val_attempt_auc", "val_window_bacc", "val_attempt_bacc")
 
 
-def load_jobs(*sweeps: Path) -> pd.DataFrame:
-    """One row per job (its metrics.json), with the job folder name and its `config`."""
+def load_jobs(*sweeps: Path, extra: Callable[[Path], dict[str, Any]] | None = None) -> pd.DataFrame:
+    """One row per job (its metrics.json, and `extra(job folder)` when given), with the
+    job folder name and its `config`."""
     files = sorted(f for sweep in sweeps for f in sweep.glob("*/metrics.json"))
     if not files:
         raise SweepError(
@@ -82,7 +84,8 @@ def load_jobs(*sweeps: Path) -> pd.DataFrame:
             metrics = json.loads(f.read_text())
         except json.JSONDecodeError as err:
             raise SweepError(f"{f}: not valid JSON ({err}); rerun that job") from err
-        rows.append({"job": f"{f.parent.parent.name}/{f.parent.name}", **metrics})
+        more = extra(f.parent) if extra is not None else {}
+        rows.append({"job": f"{f.parent.parent.name}/{f.parent.name}", **metrics, **more})
         overrides.append(_overrides(f.parent))
     common = set.intersection(*overrides)
     for row, ov in zip(rows, overrides, strict=True):

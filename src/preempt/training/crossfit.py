@@ -1,19 +1,20 @@
-"""K-fold cross-fitting: every training attempt scored by a model that never saw it.
+"""K-fold cross-fitting: K models, each trained without one fold of the training attempts.
 
 The rule, the model and the calibration used to be chosen on the ~50 validation
 attempts of one split; the other ~200 training attempts were never scored out of fit.
 Cross-fitting deals the training experiment's attempts into K seeded folds stratified
-by outcome (`preempt.analysis.select.cv_folds`); fold k's model is trained by the train
+by outcome (`preempt.data.index.cv_folds`); fold k's model is trained by the train
 stage's own code (`preempt.training.fit.fit`: same split, seeds, determinism) on a
 Store in which the other folds' attempts are the only `training` ones, so nothing of
 fold k reaches it, not even its internal validation split or its channel
-normalisation. Its traces on fold k are the out-of-fold traces
-(`preempt.analysis.oof`): one per training attempt, what choosing and calibrating use.
-The verification experiments are never touched here.
+normalisation. This module only fits (decision 0040): the plan (`preempt.data.folds`)
+is written beside the exported fold models, and stage `crossfit_eval` scores each fold
+with its own model (the out-of-fold traces). The verification experiments are never
+touched here.
 
 Deployed (on attempts no fold saw, e.g. the verification set): the fold ensemble
-(`EnsembleScorer`: mean P over the K fold models) and, for comparison, one refit on all
-the attempts (`refit=True`).
+(`preempt.detect.ensemble`) and, for comparison, one refit on all the attempts
+(`refit=True`).
 
 The attempts: those of `train.experiment` with a full window after contact (as the
 training takes them), optionally a seeded outcome-balanced subset of `max_attempts`
@@ -33,14 +34,9 @@ from typing import Any
 import numpy as np
 import torch
 
-from preempt.analysis import oof
-from preempt.analysis.downstream import scorer_of as torch_scorer_of
-from preempt.analysis.select import Traces, cv_folds
+from preempt.data.folds import FOLD_DIR, REFIT_DIR, FoldPlan
+from preempt.data.index import cv_folds
 from preempt.data.store import Store
-from preempt.detect.confusion import durations, sample_times
-from preempt.detect.offline import start_indices, stream_traces
-from preempt.detect.rule import DecisionRule
-from preempt.detect.scorer import RocketScorer, load_scorer, with_period
 from preempt.training.data import attempt_set
 from preempt.training.fit import export, fit
 
@@ -48,25 +44,8 @@ log = logging.getLogger(__name__)
 
 #: the experiment name the attempts outside a fold's training set get in its Store view
 HELD_OUT = "crossfit_held_out"
-#: an export folder per fold model, and the refit's
-FOLD_DIR, REFIT_DIR = "fold_{}", "refit"
-
-
-@dataclass(frozen=True)
-class FoldPlan:
-    """The cross-fit's attempts (ascending store ids) and each one's fold."""
-
-    attempt_ids: np.ndarray
-    fold: np.ndarray
-    k: int
-    seed: int
-
-    def train_ids(self, f: int) -> np.ndarray:
-        """The attempts fold `f`'s model learns from (every fold but `f`)."""
-        return self.attempt_ids[self.fold != f]
-
-    def held_ids(self, f: int) -> np.ndarray:
-        return self.attempt_ids[self.fold == f]
+#: what the plan keeps of each fit's metrics (no seconds: the plan is reproducible)
+SUMMARY_KEYS = ("train_attempts", "val_attempts", "val_window_auc", "val_attempt_auc")
 
 
 def plan(params: dict[str, Any], store: Any, k: int, seed: int, limit: int | None) -> FoldPlan:
@@ -84,25 +63,12 @@ def plan(params: dict[str, Any], store: Any, k: int, seed: int, limit: int | Non
     return FoldPlan(attempt_ids=ids, fold=cv_folds(success, k, seed), k=k, seed=seed)
 
 
-def held_out_traces(
-    store: Store, ids: np.ndarray, scorer: Any, rule: DecisionRule, time_source: str, dt: float
-) -> Traces:
-    """`scorer`'s traces of attempts `ids` from the rule's start: each window's
-    probabilities and decision time (`preempt.analysis.zoo.build_traces`' convention;
-    not imported from there, so this module does not depend on the zoo's policies)."""
-    ids = np.asarray(ids, dtype=np.int64)
-    starts = start_indices(store, ids, rule)
-    probs, offsets = stream_traces(store, ids, scorer, starts)
-    owner = np.repeat(np.arange(ids.size), np.diff(offsets))
-    last = starts[owner] + rule.window - 1 + np.arange(owner.size) - offsets[owner]
-    return Traces(
-        probs=probs,
-        step_time_s=sample_times(store, ids[owner], last, time_source, dt),
-        offsets=offsets.astype(np.int64),
-        success=store.attempts.loc[ids, "success"].to_numpy(dtype=bool),
-        duration_s=durations(store, ids, time_source, dt),
-        attempt_ids=ids,
-    )
+def refit_is_the_zoo_model(settings: dict[str, Any]) -> bool:
+    """Whether the refit would repeat zoo_train@NAME's training: with no budget over the
+    zoo's parameters and every training attempt, it has the same parameters, attempts,
+    validation split and seeds, so the same weights (docs/crossfit.md). It is then not
+    trained again; the zoo deploys zoo_train@NAME's model as NAME@refit."""
+    return not (settings.get("budget") or {}) and settings.get("max_attempts") is None
 
 
 def restricted(store: Store, train_ids: np.ndarray, experiment: str) -> Store:
@@ -115,14 +81,6 @@ def restricted(store: Store, train_ids: np.ndarray, experiment: str) -> Store:
     return dataclasses.replace(store, attempts=attempts)
 
 
-def scorer_of(trained: Any, params: dict[str, Any]) -> Any:
-    """A `preempt.detect` scorer of what `fit` returned, with the model's decision period."""
-    period = params["model"].get("decision_period")  # optional in conf/model
-    if isinstance(getattr(trained, "model", None), torch.nn.Module):
-        return with_period(torch_scorer_of(trained), period)
-    return with_period(RocketScorer(trained), period)
-
-
 def export_model(trained: Any, params: dict[str, Any], out_dir: Path) -> list[Path]:
     """Write a fitted model as the train stage would (`model.pt` + `detector.onnx`, or
     MiniRocket's `model.npz`); `out_dir` must exist. `load_scorer(out_dir)` reads it."""
@@ -131,49 +89,30 @@ def export_model(trained: Any, params: dict[str, Any], out_dir: Path) -> list[Pa
     return [trained.save(out_dir / "model.npz", extra={"model": params["model"]})]
 
 
-@dataclass(eq=False)
-class EnsembleScorer:
-    """The fold ensemble: the mean [P(success), P(failure)] of its members (same window,
-    channels and decision period, so the mean is held where each member's output is)."""
-
-    members: list[Any]
-
-    def __post_init__(self) -> None:
-        if not self.members:
-            raise ValueError("an ensemble needs at least one member")
-        first = self.members[0]
-        self.window, self.in_channels = int(first.window), int(first.in_channels)
-        self.decision_period = int(getattr(first, "decision_period", 1))
-        for m in self.members:
-            same = (int(m.window), int(m.in_channels), int(getattr(m, "decision_period", 1)))
-            if same != (self.window, self.in_channels, self.decision_period):
-                raise ValueError("ensemble members differ in window, channels or period")
-
-    def stream_probs(self, ft: np.ndarray) -> np.ndarray:
-        return np.mean([m.stream_probs(ft) for m in self.members], axis=0)
-
-    def window_probs(self, windows: np.ndarray) -> np.ndarray:
-        return np.mean([m.window_probs(windows) for m in self.members], axis=0)
-
-
-def load_ensemble(models_dir: str | Path, k: int) -> EnsembleScorer:
-    """The fold ensemble from a crossfit export folder (`fold_0` .. `fold_{k-1}`)."""
-    root = Path(models_dir)
-    return EnsembleScorer([load_scorer(root / FOLD_DIR.format(f)) for f in range(k)])
-
-
 @dataclass
 class CrossFit:
-    """What `cross_fit` returns: the plan, per-fold metrics, the out-of-fold traces, the
-    fitted models (folds, refit) and the wall times."""
+    """What `cross_fit` returns: the plan, the fitted models (folds, refit), what the
+    fitting knows of each (`summary`) and the seconds (for the timings record only)."""
 
     plan: FoldPlan
-    oof: oof.OutOfFold
     fold_models: list[Any]
     fold_metrics: list[dict[str, Any]]
     refit_model: Any | None
     refit_metrics: dict[str, Any] | None
     wall_s: dict[str, Any]
+
+    def summary(self) -> dict[str, Any]:
+        """Per fold and for the refit: sizes and the fit's own validation AUCs."""
+        folds = [
+            {"held_out_attempts": int(self.plan.held_ids(f).size), **_kept(m)}
+            for f, m in enumerate(self.fold_metrics)
+        ]
+        refit = None if self.refit_metrics is None else _kept(self.refit_metrics)
+        return {"fold_fits": folds, "refit": refit}
+
+
+def _kept(metrics: dict[str, Any]) -> dict[str, Any]:
+    return {k: metrics.get(k) for k in SUMMARY_KEYS}
 
 
 def _fit_on(
@@ -184,13 +123,14 @@ def _fit_on(
     progress: bool,
     init_state: dict[str, torch.Tensor] | None = None,
 ) -> tuple[dict[str, Any], Any, float]:
-    """(metrics, model, training seconds): `fit`'s own, which a resumed fit keeps."""
+    """(metrics, model, seconds of this run)."""
     view = restricted(store, ids, params["train"]["experiment"])
     desc = f"{params['model']['name']} {work_dir.name}"  # e.g. 'paper_fcn fold_2'
+    t0 = time.perf_counter()
     metrics, trained = fit(
         params, view, work_dir, progress=progress, init_state=init_state, desc=desc
     )
-    return metrics, trained, float(metrics["fit_wall_s"])
+    return metrics, trained, time.perf_counter() - t0
 
 
 def cross_fit(
@@ -202,14 +142,10 @@ def cross_fit(
     progress: bool = False,
     init_state: dict[str, torch.Tensor] | None = None,
 ) -> CrossFit:
-    """Train the K fold models (and the refit), score each fold with its own model; each
-    fit starts from `init_state` when given (`fit`'s fine-tuning)."""
-    window = int(params["data"]["window"])
-    rule = DecisionRule.from_params(params["detect"], window=window)
-    time_source = str(params["stats"]["time_source"])
-    dt = float(params["data"]["sample_period_s"])
-    models, metrics, parts = [], [], []
-    wall: dict[str, Any] = {"folds_fit": [], "folds_traces": []}
+    """Train the K fold models (and the refit); each fit starts from `init_state` when
+    given (`fit`'s fine-tuning)."""
+    models, metrics = [], []
+    wall: dict[str, Any] = {"folds_fit": []}
     for f in range(fold_plan.k):
         m, trained, seconds = _fit_on(
             params,
@@ -219,11 +155,7 @@ def cross_fit(
             progress,
             init_state,
         )
-        t0 = time.perf_counter()
-        scorer = scorer_of(trained, params)
-        parts.append(held_out_traces(store, fold_plan.held_ids(f), scorer, rule, time_source, dt))
         wall["folds_fit"].append(seconds)
-        wall["folds_traces"].append(time.perf_counter() - t0)
         models.append(trained)
         metrics.append(m)
         log.info(
@@ -234,11 +166,6 @@ def cross_fit(
             seconds,
             m.get("val_window_auc"),
         )
-    traces = oof.concat(parts)
-    order = np.argsort(traces.attempt_ids, kind="stable")
-    traces = traces.subset(order)
-    assert (traces.attempt_ids == fold_plan.attempt_ids).all()
-    header = {"model": params["model"]["name"], "folds": fold_plan.k, "seed": fold_plan.seed}
     refit_metrics, refit_model = None, None
     if refit:
         refit_metrics, refit_model, wall["refit_fit"] = _fit_on(
@@ -246,7 +173,6 @@ def cross_fit(
         )
     return CrossFit(
         plan=fold_plan,
-        oof=oof.OutOfFold(traces=traces, fold=fold_plan.fold, header=header),
         fold_models=models,
         fold_metrics=metrics,
         refit_model=refit_model,

@@ -30,6 +30,8 @@ import pandas as pd
 import torch
 from torch.utils.data import DataLoader, Dataset
 
+from preempt.data.index import ranges
+
 log = logging.getLogger(__name__)
 
 
@@ -75,16 +77,6 @@ class AttemptSet:
             attempt_ids=self.attempt_ids[index],
             groups=self.groups[index],
         )
-
-
-def ranges(starts: np.ndarray, lengths: np.ndarray) -> np.ndarray:
-    """Concatenated `arange(s, s + n)` for each (s, n), vectorised."""
-    total = int(lengths.sum())
-    if total == 0:
-        return np.zeros(0, dtype=np.int64)
-    ends = np.cumsum(lengths)
-    base = np.repeat(starts - (ends - lengths), lengths)
-    return base + np.arange(total, dtype=np.int64)
 
 
 def attempt_set(store: StoreLike, experiment: str, window: int) -> AttemptSet:

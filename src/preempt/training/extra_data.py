@@ -3,9 +3,10 @@
 Issue 17 asks whether more signal helps: the preemptive verification experiment has 330
 attempts, and those its recorded detector (the authors') did not preempt ran to their
 natural end with a true outcome, like a training attempt. They are added to every fold's
-training set of a cross-fit (`ExtraFoldPlan`), never to its out-of-fold set, so the
-out-of-fold traces stay those of the training experiment's attempts and the cross-fit
-with and without them can be compared paired on the same attempts.
+training set of a cross-fit (`preempt.data.folds.FoldPlan.extra_ids`), never to its
+out-of-fold set, so the out-of-fold traces stay those of the training experiment's
+attempts and the cross-fit with and without them can be compared paired on the same
+attempts.
 
 Selection bias, stated: the kept attempts are those the authors' detector let run. Its
 true negatives (caught failures, preempted) are missing, so the extra failures are the
@@ -17,12 +18,10 @@ The verification attempts (params `detect.experiment`) are not touched.
 from __future__ import annotations
 
 import dataclasses
-from dataclasses import dataclass, field
 
 import numpy as np
 
 from preempt.data.store import Store
-from preempt.training.crossfit import FoldPlan
 from preempt.training.data import attempt_set
 
 #: the recorded detector's decision that preempted an attempt (the Store's column value)
@@ -43,14 +42,3 @@ def as_training(store: Store, ids: np.ndarray, experiment: str) -> Store:
     attempts = store.attempts.copy()
     attempts.loc[np.asarray(ids, dtype=np.int64), "experiment"] = experiment
     return dataclasses.replace(store, attempts=attempts)
-
-
-@dataclass(frozen=True)
-class ExtraFoldPlan(FoldPlan):
-    """A fold plan whose every fold also trains on `extra_ids`; they are never held out,
-    so the out-of-fold traces are those of `attempt_ids` alone."""
-
-    extra_ids: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
-
-    def train_ids(self, f: int) -> np.ndarray:
-        return np.concatenate([super().train_ids(f), self.extra_ids])

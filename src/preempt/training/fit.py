@@ -4,10 +4,11 @@
 through `preempt.models.registry` (exact `_target_` maps, checked arguments, never Hydra's
 `instantiate`: the one path a model file's config takes too), trains the network with
 Lightning on the windows of the `training` experiment, re-validates the best checkpoint
-and returns the metrics; `export` writes the deployable artefacts. Deterministic on CPU
-for a fixed seed: seeded everything, deterministic algorithms, no data-loader workers,
-and a per-epoch plan of steps that depends on (seed, epoch) only, which also makes
-resuming from `last.ckpt` continue the same run.
+and returns the metrics (its training seconds under `FIT_SECONDS`, for the caller's
+timings record, never for an output); `export` writes the deployable artefacts.
+Deterministic on CPU for a fixed seed: seeded everything, deterministic algorithms, no
+data-loader workers, and a per-epoch plan of steps that depends on (seed, epoch) only,
+which also makes resuming from `last.ckpt` continue the same run.
 """
 
 from __future__ import annotations
@@ -51,6 +52,8 @@ from preempt.training.module import WindowLitModule, evaluation_metrics
 log = logging.getLogger(__name__)
 
 CHECKPOINT_DIR = "checkpoints"
+#: the key of `fit`'s metrics holding its training seconds (across resumes)
+FIT_SECONDS = "fit_wall_s"
 
 
 def _clean(metrics: dict[str, Any]) -> dict[str, Any]:
@@ -137,7 +140,7 @@ def fit(
     best_epoch = _restore_best(lit, checkpoint.best_model_path or str(last))
     trainer.validate(lit, datamodule=dm, verbose=False)
     summary = dm.summary()
-    lit.val_attempt_ids = np.asarray(summary["val_attempt_ids"], dtype=np.int64)  # downstream
+    lit.val_attempt_ids = np.asarray(summary["val_attempt_ids"], dtype=np.int64)  # evaluation
     metrics = {
         "model": mcfg["name"],
         "train": tcfg["name"],
@@ -146,7 +149,7 @@ def fit(
         "best_epoch": best_epoch,
         "epochs": int(trainer.current_epoch),
         "global_steps": int(trainer.global_step),
-        "fit_wall_s": wall,
+        FIT_SECONDS: wall,
         **{f"val_{k}": v for k, v in lit.last_val_metrics.items()},
         **{k: v for k, v in summary.items() if k != "val_attempt_ids"},
     }
@@ -320,10 +323,8 @@ def run_fingerprint(
 ) -> dict[str, Any]:
     """What a checkpoint must have been trained with to be resumed: the same code, the same
     data, the same starting weights (when given) and everything but the epoch budget
-    (extending `max_epochs` and resuming is legitimate) and the downstream evaluation
-    (`train.downstream`, which does not touch training)."""
-    skip = ("resume", "downstream")
-    train = {k: v for k, v in params["train"].items() if k not in skip}
+    (extending `max_epochs` and resuming is legitimate)."""
+    train = {k: v for k, v in params["train"].items() if k != "resume"}
     train["trainer"] = {k: v for k, v in train["trainer"].items() if k != "max_epochs"}
     wanted = {
         "model": params["model"],
@@ -392,7 +393,7 @@ def _fit_rocket(params: dict[str, Any], store: StoreLike, model: Any) -> dict[st
             "train": tcfg["name"],
             "seed": seed,
             "parameters": 0,
-            "fit_wall_s": wall,
+            FIT_SECONDS: wall,
             "val_loss": float(
                 -np.mean(np.log(np.clip(np.where(y == 1, p_fail, 1 - p_fail), 1e-12, None)))
             ),

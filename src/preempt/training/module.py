@@ -8,11 +8,20 @@ linear-scaling rule), so one stream step stands in for ~n/256 paper steps.
 
 Per-attempt outcome (validation): the mean P(failure) over the attempt's windows
 (`attempt_*`), and the last window's P(failure) (`attempt_last_*`), thresholded at 0.5.
+
+Validation is a function of the weights alone, so a re-run (or a resumed run on another
+thread count) writes the same metrics and picks the same best epoch: each step's forward
+runs on one thread (on the CPU, torch picks a convolution's implementation by the thread
+count and MKL splits a GEMM's work by it, so the same weights gave other logits at
+another count), and the epoch's numbers are reduced in float64 by numpy, in the loader's
+(attempt) order, rather than by torch's thread pool.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
 from typing import Any
 
 import lightning.pytorch as pl
@@ -22,7 +31,7 @@ import torch.nn.functional as nnf
 from sklearn.metrics import balanced_accuracy_score, roc_auc_score
 from torch import nn
 
-from preempt.models.base import WindowClassifier
+from preempt.models.base import FAILURE, WindowClassifier
 
 
 def binary_metrics(y: np.ndarray, p_fail: np.ndarray) -> dict[str, float | None]:
@@ -52,6 +61,47 @@ def evaluation_metrics(
     for k, v in binary_metrics(y[first], p_fail[last]).items():
         out[f"attempt_last_{k}"] = v
     return out
+
+
+@contextmanager
+def one_thread() -> Iterator[None]:
+    """Run the block on one intra-op thread (the count every machine has), then restore
+    the caller's count: the block's floating-point results then do not depend on it."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
+@dataclass(frozen=True)
+class StepOutputs:
+    """One validation step (one attempt): per-window float64 cross-entropy, P(failure) as
+    the detector emits it (float32 softmax, widened), labels and the attempt's index."""
+
+    ce: np.ndarray
+    p_fail: np.ndarray
+    y: np.ndarray
+    attempt: int
+
+
+def validation_outputs(logits: torch.Tensor, y: torch.Tensor, attempt: int) -> StepOutputs:
+    """A step's per-window outputs, as numpy arrays that no later torch kernel reduces."""
+    logits = logits.detach()
+    ce = nnf.cross_entropy(logits.double(), y, reduction="none")
+    p_fail = torch.softmax(logits, dim=-1)[:, FAILURE]
+    return StepOutputs(ce.numpy(), p_fail.double().numpy(), y.numpy(), attempt)
+
+
+def epoch_metrics(steps: list[StepOutputs]) -> dict[str, float | None]:
+    """Loss (the mean of the windows' cross-entropy, numpy's fixed-order float64 sum) and
+    `evaluation_metrics` over every window of `steps`, in their order."""
+    y = np.concatenate([s.y for s in steps])
+    p_fail = np.concatenate([s.p_fail for s in steps])
+    attempt = np.concatenate([np.full(len(s.y), s.attempt, dtype=np.int64) for s in steps])
+    loss = float(np.mean(np.concatenate([s.ce for s in steps])))
+    return {"loss": loss, **evaluation_metrics(y, p_fail, attempt)}
 
 
 class Detector(nn.Module):
@@ -89,7 +139,7 @@ class WindowLitModule(pl.LightningModule):
         std = torch.ones(c) if channel_std is None else torch.as_tensor(channel_std)
         self.register_buffer("channel_mean", mean.float().reshape(1, c, 1))
         self.register_buffer("channel_std", std.float().reshape(1, c, 1))
-        self._val: list[tuple[torch.Tensor, torch.Tensor, torch.Tensor]] = []
+        self._val: list[StepOutputs] = []
         self.last_val_metrics: dict[str, float | None] = {}
 
     def _logits(self, batch: dict[str, torch.Tensor]) -> torch.Tensor:
@@ -116,20 +166,15 @@ class WindowLitModule(pl.LightningModule):
         return loss
 
     def validation_step(self, batch: dict[str, torch.Tensor], batch_idx: int) -> None:
-        logits = self._logits(batch)
-        attempt = torch.full_like(batch["y"], int(batch["attempt"]))
-        self._val.append((logits.detach(), batch["y"], attempt))
+        with one_thread():
+            logits = self._logits(batch)
+            self._val.append(validation_outputs(logits, batch["y"], int(batch["attempt"])))
 
     def on_validation_epoch_end(self) -> None:
         if not self._val:
             return
-        logits = torch.cat([v[0] for v in self._val])
-        y = torch.cat([v[1] for v in self._val])
-        attempt = torch.cat([v[2] for v in self._val])
+        metrics = epoch_metrics(self._val)
         self._val.clear()
-        loss = float(nnf.cross_entropy(logits, y))
-        p_fail = torch.softmax(logits, dim=-1)[:, 1].double().numpy()
-        metrics = {"loss": loss, **evaluation_metrics(y.numpy(), p_fail, attempt.numpy())}
         self.last_val_metrics = metrics
         for k, v in metrics.items():
             if v is not None:
