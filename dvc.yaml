@@ -42,10 +42,12 @@ stages:
     outs: [{metrics/experiment_stats.json: {cache: false}}]
 
   # The FCN failure predictor (the paper's; `dvc exp run -S model=gru` or `-S train=ci`
-  # for others); checkpoints persist in models/.work/train (a rerun resumes).
+  # for others); checkpoints persist in models/.work/train (a rerun resumes). A training
+  # that is zoo_train@${model.name}'s is copied from it, not repeated.
   train:
     cmd: preempt train --store ${dataset.store} --params params.yaml --out models/train
       --work-dir models/.work/train --metrics metrics/train.json --live-dir metrics/train_live
+      --zoo-dir models/zoo_train --zoo-metrics metrics/zoo_train
       --timings metrics/timings/train.json
     deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/columns.py,
         src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py, src/preempt/log.py,
@@ -54,9 +56,11 @@ stages:
         src/preempt/stages/train.py, src/preempt/training/__init__.py,
         src/preempt/training/data.py, src/preempt/training/epoch_log.py,
         src/preempt/training/fit.py, src/preempt/training/module.py,
-        src/preempt/training/run.py, src/preempt/models, src/preempt/data/__init__.py,
-        src/preempt/data/index.py, src/preempt/data/store.py]
-    params: [model, train, data.window, seed]
+        src/preempt/training/reuse.py, src/preempt/training/run.py,
+        src/preempt/training/zoo_params.py, src/preempt/models, src/preempt/data/__init__.py,
+        src/preempt/data/index.py, src/preempt/data/store.py, conf/model, models/zoo_train,
+        metrics/zoo_train]
+    params: [model, train, data.window, seed, zoo.models, zoo.train, zoo.budgets]
     outs: [models/train, {models/.work/train: {persist: true}},
         {metrics/train.json: {cache: false}},
         {metrics/train_live/metrics.json: {cache: false}}]
@@ -148,14 +152,14 @@ stages:
         {metrics/detect.json: {cache: false}}]
     metrics: [{metrics/detect_headline.json: {cache: false}}]
 
-  # The model zoo: each model trained with its budget (zoo.budgets; zoo_train@paper_fcn
-  # repeats the train stage's training, issue 24).
+  # The model zoo: each model trained with its budget (zoo.budgets); the train stage
+  # copies zoo_train@paper_fcn's fit where its training is the same.
   zoo_train:
     foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:
       cmd: preempt zoo_train ${item} --store ${dataset.store} --params params.yaml
         --out models/zoo_train/${item} --metrics metrics/zoo_train/${item}.json --no-progress
-        --timings metrics/timings/zoo_train@${item}.json
+        --live-dir metrics/zoo_train/${item}_live --timings metrics/timings/zoo_train@${item}.json
       deps: ["${dataset.store}", "conf/model/${item}.yaml", src/preempt/__init__.py,
           src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
           src/preempt/io.py, src/preempt/paths.py, src/preempt/progress.py,
@@ -168,7 +172,8 @@ stages:
           src/preempt/data/__init__.py, src/preempt/data/index.py,
           src/preempt/data/store.py]
       params: [zoo.models, "zoo.budgets.${item}", zoo.train, data.window, seed]
-      outs: ["models/zoo_train/${item}", {"metrics/zoo_train/${item}.json": {cache: false}}]
+      outs: ["models/zoo_train/${item}", {"metrics/zoo_train/${item}.json": {cache: false}},
+          {"metrics/zoo_train/${item}_live": {cache: false}}]
 
   # K-fold cross-fitting (docs/crossfit.md): fold models without their fold and the plan;
   # zoo.crossfit.budget {} trains each fold as the zoo trains the model.

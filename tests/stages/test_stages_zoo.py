@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 from builders import TINY_ZOO_OVERRIDES, tiny_store
 
-from preempt import config
+from preempt import config, io
 from preempt.cli import main
 from preempt.data.store import Store
 from preempt.detect.confusion import Confusion
@@ -21,6 +21,8 @@ from preempt.detect.scorer import load_scorer
 from preempt.figures.style import FigureInputError, Style
 from preempt.figures.threshold import draw
 from preempt.report import zoo as report
+from preempt.training.reuse import zoo_difference
+from preempt.training.zoo_params import model_params
 
 OVERRIDES = [
     *TINY_ZOO_OVERRIDES,
@@ -48,6 +50,7 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
     p = ["--params", str(root / "params.yaml"), "--store", str(store_dir), "--no-progress"]
     for name in MODELS:
         args = ["zoo_train", name, *p, "--out", str(root / "zoo" / name)]
+        args += ["--live-dir", str(root / f"{name}_live")]
         assert main([*args, "--metrics", str(root / f"{name}.json")]) == 0
     assert (root / "zoo" / "minirocket" / "model.npz").is_file()
     assert (root / "zoo" / "khanna_fcn" / "model.pt").is_file()
@@ -68,6 +71,62 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory, store_dir: Path) -> Path:
 
 
 ENTRIES = [f"{m}{d}" for m in MODELS for d in ("", "@ensemble", "@refit")]
+
+
+def _train(root: Path, params: Path, store: Path, *extra: str) -> Path:
+    """The train stage into `root` (model/, work/, metrics.json, live/, timings.json)."""
+    args = ["train", "--params", str(params), "--store", str(store), "--no-progress"]
+    for flag, name in (("--out", "model"), ("--work-dir", "work"), ("--live-dir", "live")):
+        args += [flag, str(root / name)]
+    args += ["--metrics", str(root / "metrics.json"), "--timings", str(root / "timings.json")]
+    assert main([*args, *extra]) == 0
+    return root
+
+
+def _files(root: Path) -> dict[str, bytes]:
+    """Each file's bytes but preempt's output marker (which DVC and git ignore)."""
+    files = [p for p in sorted(root.rglob("*")) if p.is_file() and p.name != io.MARKER]
+    return {str(p.relative_to(root)): p.read_bytes() for p in files}
+
+
+def test_the_train_stage_copies_the_zoo_fit_it_would_repeat(
+    run_dir: Path, store_dir: Path, tmp_path: Path
+) -> None:
+    """Where the train stage's training composes to zoo_train@paper_fcn's, it copies that fit,
+    and the copy is byte for byte what fitting again writes (issue 24: each training once)."""
+    params = config.load_params(run_dir / "params.yaml")
+    same = model_params(params, "paper_fcn")
+    params["model"], params["train"] = same["model"], {**same["train"], "name": "mine"}
+    assert zoo_difference(params) is None
+    path = tmp_path / "params.yaml"
+    path.write_text(config.dump_params(params))
+    zoo = ["--zoo-dir", str(run_dir / "zoo"), "--zoo-metrics", str(run_dir)]
+    copied = _train(tmp_path / "copied", path, store_dir, *zoo)
+    fitted = _train(tmp_path / "fitted", path, store_dir)
+    seconds = [json.loads((r / "timings.json").read_text())["seconds"] for r in (copied, fitted)]
+    assert seconds[0]["copied"] == 1.0 and "copied" not in seconds[1]
+    for part in ("model", "live"):
+        assert _files(copied / part) == _files(fitted / part) != {}
+    metrics = [json.loads((r / "metrics.json").read_text()) for r in (copied, fitted)]
+    assert metrics[0]["train"] == "mine"
+    assert metrics[0]["exported"] == [
+        str(copied / "model" / n) for n in ("model.pt", "detector.onnx")
+    ]
+    assert {**metrics[0], "exported": None} == {**metrics[1], "exported": None}
+    assert (copied / "work").is_dir()  # dvc.yaml's persistent output
+
+
+def test_a_different_training_is_not_the_zoo_fit() -> None:
+    """Only a label or resumption may differ; the first real difference is named."""
+    params = config.compose(["train=ci", "zoo=ci"])
+    assert zoo_difference(params) is None
+    assert zoo_difference({**params, "train": {**params["train"], "resume": False}}) is None
+    trainer = {**params["train"]["trainer"], "max_epochs": 3}
+    why = zoo_difference({**params, "train": {**params["train"], "trainer": trainer}})
+    assert why == "train.trainer.max_epochs: 3 here, 2 in the zoo's"
+    assert "is not in zoo.models" in str(
+        zoo_difference(config.compose(["model=gru", "zoo.models=[paper_fcn]"]))
+    )
 
 
 def test_zoo_outputs(run_dir: Path) -> None:

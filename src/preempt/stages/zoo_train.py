@@ -6,14 +6,15 @@ conf/model/NAME.yaml, params `zoo.budgets.NAME` over the zoo's own `zoo.train`,
 (`preempt.training.run.run_one`: the same data split, seeds and determinism) in a
 throw-away work directory (no resume), and exports it as the train stage does:
 `model.pt` + `detector.onnx` (torch models) or `model.npz` (MiniRocket's fitted arrays,
-no pickle). The paper FCN is trained here too (zoo_train@paper_fcn), so that the zoo
-does not depend on the `train` stage's experiments. It only fits (decision 0040): the
-metrics JSON holds the fit's own numbers, the seconds go to --timings, and the zoo stage
-evaluates the exported model.
+no pickle), with the DVCLive curves in --live-dir. The paper FCN is trained here
+(zoo_train@paper_fcn), so that the zoo does not depend on the `train` stage's
+experiments; the train stage copies this fit where its own composes to the same one.
+It only fits (decision 0040): the metrics JSON holds the fit's own numbers, the seconds
+go to --timings, and the zoo stage evaluates the exported model.
 
 Example:
-  preempt zoo_train gru --store data/store --params params.yaml --out models_zoo/gru \\
-      --metrics metrics/zoo_train/gru.json --timings metrics/timings/zoo_train@gru.json
+  preempt zoo_train gru --store data/store --params params.yaml --out models/zoo_train/gru \\
+      --metrics metrics/zoo_train/gru.json --live-dir metrics/zoo_train/gru_live
 """
 
 from __future__ import annotations
@@ -34,7 +35,10 @@ log = logging.getLogger(__name__)
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("name", help="zoo model (params zoo.models), e.g. gru")
-    add_paths(parser, {"--out": "export folder, models_zoo/NAME", "--metrics": "metrics JSON"})
+    add_paths(
+        parser, {"--out": "export folder, models/zoo_train/NAME", "--metrics": "metrics JSON"}
+    )
+    parser.add_argument("--live-dir", type=Path, default=None, help="DVCLive curves")
     parser.add_argument("--timings", type=Path, help=timings.HELP)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
@@ -55,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
             Path(work),
             args.out,
             args.metrics,
-            live_dir=None,
+            live_dir=args.live_dir,
             progress=not args.no_progress,
         )
     total = time.perf_counter() - t0
