@@ -599,6 +599,13 @@ stages:
     params: [figures, data.sample_period_s]
     outs: [{paper_figures/fig_threshold.png: {cache: false}},
       {paper_figures/fig_threshold.pdf: {cache: false}}]
+  fig_day_shift:
+    cmd: preempt figure fig_day_shift --out paper_figures/fig_day_shift --params params.yaml
+      --input zoo=metrics/zoo.json
+    deps: [metrics/zoo.json, src/preempt]
+    params: [figures]
+    outs: [{paper_figures/fig_day_shift.png: {cache: false}},
+      {paper_figures/fig_day_shift.pdf: {cache: false}}]
   fig_calibration:
     cmd: preempt figure fig_calibration --out paper_figures/fig_calibration --params params.yaml
       --input crossfit=metrics/crossfit/paper_fcn.json

@@ -245,6 +245,8 @@ zoo:
     bootstrap:
       replicates: 2000
       confidence: 0.95
+  days:
+    lab_utc_offset_h: -6.0
 makespan:
   step_s: 1.0
   seed: 0

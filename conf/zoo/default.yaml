@@ -92,3 +92,7 @@ policies:
     rounds: 3
   # episode bootstrap of the verification attempts (same replicates for every policy)
   bootstrap: {replicates: 2000, confidence: 0.95}
+# per recording day (preempt.analysis.days, decision 0042): a day is the calendar date of
+# an attempt's start in the lab's local time, hours from UTC; Boulder in September 2022 is
+# MDT, UTC-6 (in UTC the training session and a preemptive session cross midnight)
+days: {lab_utc_offset_h: -6.0}

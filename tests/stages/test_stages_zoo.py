@@ -168,7 +168,19 @@ def test_zoo_outputs(run_dir: Path) -> None:
         "best_replay_ci_high_s",
         "best_vs_paper_rule_diff_s",
         "best_vs_paper_rule_diff_ci_high_s",
+        "verification_day_eq1_s@2022-09-08",  # the tiny store's one lab-local day
+        "train_cv_vs_verification_gap_s",
     ]
+    assert metrics["recording_days"]["verification"] == {"2022-09-08": 8}
+    gap = metrics["best_training_vs_verification"]
+    assert gap["training"]["eq1"]["value_s"] == pytest.approx(metrics["best"]["training_score_s"])
+    assert gap["verification"]["eq1"]["value_s"] == pytest.approx(
+        metrics["best"]["verification_eq1_s"]
+    )
+    # one day: the day's verdict is the pooled one, replicate for replicate
+    for entry in metrics["models"].values():
+        v = entry["paper_rule"]["verification_intervals"]
+        assert v["per_day"]["2022-09-08"]["eq1"] == v["eq1"]
     text = frag.sections[0].markdown
     assert "paper_fcn@ensemble" in text and "The deployed cross-fitted detectors" in text
     best_note = next(r.note for r in frag.rows if r.id == "best_detector")
@@ -179,7 +191,8 @@ def test_zoo_outputs(run_dir: Path) -> None:
     # an interval's upper end may be infinite on 8 verification attempts (replicates in
     # which no success ends an episode, written as null); every other row is a number
     for r in frag.rows:
-        assert isinstance(r.reproduced, int | float) or r.id.endswith("_ci_high_s"), r.id
+        finite = isinstance(r.reproduced, int | float)
+        assert finite or r.id.endswith("_ci_high_s") or "day" in r.id or "gap" in r.id, r.id
     curves = json.loads((run_dir / "curves.json").read_text())
     c = curves["models"]["paper_fcn"]["curves"]
     assert len(c["thresholds"]) == len(c["verification_offset0_s"]) == len(c["training_cv_s"])

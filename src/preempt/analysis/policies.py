@@ -24,7 +24,8 @@ policy is fitted without the fold (for the stopping rule also its durations, for
 calibrated one also its calibrator). The final policy (and calibrator) is fitted on all
 training traces and decides the verification attempts once. Verification: confusion,
 Eq. 1 and the episode-bootstrap intervals of Eq. 1 and the replay, and the paired
-difference against the paper's rule (`preempt.analysis.intervals`).
+difference against the paper's rule (`preempt.analysis.intervals`); the same per
+recording day (`per_day`, `preempt.analysis.days`) where the context has the days.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from preempt.analysis import calibration, intervals, stopping, timed_threshold
+from preempt.analysis import calibration, days, intervals, stopping, timed_threshold
 from preempt.analysis.select import Traces, threshold_grid
 from preempt.detect.confusion import Confusion
 from preempt.makespan.measured import eq1_prediction
@@ -59,6 +60,9 @@ class Context:
     confidence: float
     # (B, n_val) bootstrap of the training attempts: intervals of the out-of-fold scores
     train_weights: np.ndarray | None = None
+    # the verification attempts by recording day, each with its own bootstrap (none: no
+    # per-day verdicts)
+    by_day: tuple[days.Day, ...] = ()
 
 
 def report(traces: Traces, code: np.ndarray, time_s: np.ndarray) -> dict[str, Any]:
@@ -351,6 +355,12 @@ def evaluate(
         for name, d in draws.items()
     }
     _versus_twins(verdicts, draws, cfg["stopping"], conf)
+    if ctx.by_day:
+        per_day = days.evaluate(
+            list(ctx.by_day), ver.success, ver.duration_s, decisions_by_rule, conf
+        )
+        for name, by_day in per_day.items():
+            verdicts[name]["per_day"] = by_day
     entries = {
         name: {
             "kind": kind,

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from preempt import config
-from preempt.analysis import intervals, policies
+from preempt.analysis import days, intervals, policies
 from preempt.analysis.select import (
     Grid,
     Traces,
@@ -199,6 +199,11 @@ def _policy_context(
     boot = config.section(params, "zoo", "policies", "bootstrap")
     experiment = str(config.section(params, "detect", "experiment"))
     episode = group_episodes(store.select(experiment), time_source, dt).attempt_episode
+    ver_episode = episode.loc[ver.attempt_ids].to_numpy()
+    replicates, seed = (
+        int(boot["replicates"]),
+        int(config.section(params, "zoo", "selection", "seed")),
+    )
     return policies.Context(
         val=val,
         ver=ver,
@@ -208,18 +213,44 @@ def _policy_context(
         train_duration_s=durations(store, train_ids, time_source, dt),
         commit_threshold=commit_threshold,
         dt_s=dt,
-        weights=intervals.weights(
-            episode.loc[ver.attempt_ids].to_numpy(),
-            int(boot["replicates"]),
-            int(config.section(params, "zoo", "selection", "seed")),
-        ),
+        weights=intervals.weights(ver_episode, replicates, seed),
         confidence=float(boot["confidence"]),
         # each training attempt its own cluster; the same draws for every entry with the
         # same training attempts, so their out-of-fold scores can be paired
         train_weights=intervals.weights(
-            np.arange(val.n), int(boot["replicates"]), int(config.section(params, "seed"))
+            np.arange(val.n), replicates, int(config.section(params, "seed"))
+        ),
+        by_day=tuple(
+            days.split(attempt_days(store, params, ver.attempt_ids), ver_episode, replicates, seed)
         ),
     )
+
+
+def attempt_days(store: Any, params: dict[str, Any], ids: np.ndarray) -> np.ndarray:
+    """The recording day (lab-local ISO date, `preempt.analysis.days`) of each attempt."""
+    offset = float(config.section(params, "zoo", "days", "lab_utc_offset_h"))
+    return days.recording_days(store.attempts.loc[ids, "start_time"], offset)
+
+
+def day_record(store: Any, params: dict[str, Any], ver_ids: np.ndarray) -> dict[str, Any]:
+    """The recording days of the training and verification attempts with their attempt
+    counts, and each verification day's distance from the last training day."""
+    train_ids = np.asarray(store.ids(str(params["train"]["experiment"])), dtype=np.int64)
+    train = _counts(attempt_days(store, params, train_ids))
+    ver = _counts(attempt_days(store, params, np.asarray(ver_ids, dtype=np.int64)))
+    last = max(train) if train else None
+    return {
+        "definition": "calendar date of the attempt's start time in the lab's local time",
+        "lab_utc_offset_h": float(config.section(params, "zoo", "days", "lab_utc_offset_h")),
+        "training": train,
+        "verification": ver,
+        "days_since_training": {d: days.days_between(last, d) for d in ver} if last else {},
+    }
+
+
+def _counts(dates: np.ndarray) -> dict[str, int]:
+    values, counts = np.unique(np.asarray(dates, dtype=str), return_counts=True)
+    return {str(v): int(c) for v, c in zip(values, counts, strict=True)}
 
 
 def evaluate_model(
@@ -516,13 +547,43 @@ def _versus_paper(
     return {"reference": {"model": reference, "rule": "paper"}, **diff}
 
 
+def _training_vs_verification(
+    best: dict[str, Any] | None,
+    draws: dict[str, dict[str, Any]],
+    train_draws: dict[str, dict[str, Any]],
+    zoo: dict[str, Any],
+) -> dict[str, Any] | None:
+    """The best row's verification Eq. 1 minus its out-of-fold training score (positive:
+    verification is slower than training promised), with the interval of the difference
+    of two independent bootstraps (training attempts, verification episodes: disjoint
+    samples, so replicate b of each is drawn independently). The choice's own optimism
+    (the lowest of many noisy scores) is not in that interval."""
+    if best is None:
+        return None
+    key = _rule_key(best["rule"])
+    train = train_draws.get(best["model"], {}).get(key)
+    if train is None:
+        return None
+    ver, conf = draws[best["model"]][key], float(zoo["policies"]["bootstrap"]["confidence"])
+    return {
+        "model": best["model"],
+        "rule": best["rule"],
+        "sign": "verification minus training (positive: verification slower)",
+        "training": intervals.summary(train, conf),
+        "verification": intervals.summary(ver, conf),
+        "difference": intervals.paired(ver, train, conf),
+    }
+
+
 def summarize(
     entries: list[dict[str, Any]],
     params: dict[str, Any],
     n_verification: int,
     measured_preemptive_s: float | None,
+    recording: dict[str, Any],
 ) -> tuple[dict[str, Any], dict[str, Any], list[dict[str, Any]]]:
-    """(metrics, curves, table rows) of the stage from every model's `evaluate_model`."""
+    """(metrics, curves, table rows) of the stage from every model's `evaluate_model`;
+    `recording`: the attempts' recording days (`day_record`)."""
     zoo = config.section(params, "zoo")
     draws = {e["model"]: e.pop("_draws") for e in entries}
     train_draws = {e["model"]: e.pop("_train_draws") for e in entries}
@@ -550,6 +611,8 @@ def summarize(
         "best_vs_paper_rule": _versus_paper(best, draws, zoo),
         "deployed_vs_single": _versus_single(entries, draws, zoo),
         "stopping_best": best_of(stopping_rows),
+        "recording_days": recording,
+        "best_training_vs_verification": _training_vs_verification(best, draws, train_draws, zoo),
     }
     metrics = {
         **summary,

@@ -118,6 +118,7 @@ FIGURES: Mapping[str, Figure] = MappingProxyType(
             },
             ("data.sample_period_s",),
         ),
+        "fig_day_shift": Figure("day_shift", {"zoo": "metrics/zoo.json"}, width="single"),
         "fig_calibration": Figure(
             "calibration",
             {

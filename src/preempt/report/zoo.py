@@ -6,7 +6,8 @@ it is compared with and every model's entry, tabulated by `preempt.analysis.zoo_
 (the rows of metrics/zoo.csv). Rows best_detector, best_eq1_predicted_preemptive_s,
 optimised_threshold, eq1_optimised_preemptive_s, and (issue 17) the stopping policy's and
 the best row's verification makespans with their episode-bootstrap intervals and the
-paired difference against the paper's rule; a per-model section.
+paired difference against the paper's rule; a per-model section; per recording day
+(`preempt.report.zoo_days`).
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ from typing import Any
 
 from preempt.analysis.zoo_table import table_rows
 from preempt.paper import printed
+from preempt.report import zoo_days
 from preempt.report.rows import Fragment, Row, Section
 
 #: the metrics key this section reads (the report stage's `--input KEY=PATH`)
@@ -404,6 +406,10 @@ def fragment(metrics: dict[str, Any], params: dict[str, Any]) -> Fragment:
     summary = metrics[KEY]
     rows = table_rows(summary["models"].values())
     return Fragment(
-        rows=_best_rows(summary) + _optimised_rows(summary, rows) + _policy_rows(summary),
-        sections=[_section(summary, rows)],
+        rows=_best_rows(summary)
+        + _optimised_rows(summary, rows)
+        + _policy_rows(summary)
+        + zoo_days.day_rows(summary)
+        + zoo_days.gap_row(summary),
+        sections=[_section(summary, rows), *zoo_days.section(summary)],
     )

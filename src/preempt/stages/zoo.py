@@ -36,7 +36,13 @@ import pandas as pd
 from preempt import config, io, outpaths, timings
 from preempt.analysis import oof
 from preempt.analysis.measured import measured_preemptive, read_stats
-from preempt.analysis.zoo import evaluate_crossfit, evaluate_model, summarize, verification_ids
+from preempt.analysis.zoo import (
+    day_record,
+    evaluate_crossfit,
+    evaluate_model,
+    summarize,
+    verification_ids,
+)
 from preempt.analysis.zoo_table import CSV_COLUMNS
 from preempt.data.folds import REFIT_DIR
 from preempt.data.folds import load as load_plan
@@ -169,7 +175,8 @@ def run(args: argparse.Namespace) -> int:
         ]
     ]
     seconds = _seconds(entries)
-    metrics, curves, rows = summarize(entries, params, int(ver_ids.size), measured)
+    recording = day_record(store, params, ver_ids)
+    metrics, curves, rows = summarize(entries, params, int(ver_ids.size), measured, recording)
     io.write_json(args.out, metrics)
     io.write_json(args.curves, curves)
     with io.atomic_path(args.table) as tmp:
