@@ -67,7 +67,7 @@ def make(zoo: Mapping[str, Any], out: Path, style: Style) -> dict[str, Path]:
     if gap is not None:
         finite += [y for y in gap["training"]["eq1"]["ci_s"] if y is not None]
     top = 1.1 * max(finite) if finite else 100.0
-    fig, ax = style.print_figure("single", 2.6)
+    fig, ax = style.print_figure("single", 3.2)
     for name, pts in lines.items():
         colour, marker, shift = SERIES[name]
         c = OKABE_ITO[colour]
@@ -89,17 +89,31 @@ def make(zoo: Mapping[str, Any], out: Path, style: Style) -> dict[str, Path]:
         c = OKABE_ITO[SERIES["best"][0]]
         lo, hi = (_num(x) for x in train["ci_s"])
         ax.vlines(0, lo, min(hi, top), colors=c, linewidth=1.0)
-        ax.scatter([0], [train["value_s"]], marker="o", s=18, facecolor="white", edgecolor=c)
+        ax.scatter(
+            [0],
+            [train["value_s"]],
+            marker="o",
+            s=18,
+            facecolor="white",
+            edgecolor=c,
+            label="best detector, out of fold on training",
+        )
         pooled = gap["verification"]["eq1"]["value_s"]
         if pooled is not None and math.isfinite(pooled):
-            ax.axhline(pooled, color=c, linestyle="--", linewidth=0.8, label="best, all days")
-    ax.set_ylim(top=top)
+            ax.axhline(
+                pooled,
+                color=c,
+                linestyle="--",
+                linewidth=0.8,
+                label="best detector, all verification days",
+            )
+    ax.set_ylim(top=1.04 * top)  # room for the carets
     ax.set_xlabel("days since the training day (0: out-of-fold on training)")
     ax.set_ylabel("Eq. 1 makespan (s)")
     ax.set_title(
         f"Per recording day; bars: {INTERVAL_WORDS['episodes']}", fontsize=style.small_font
     )
-    ax.legend(loc="lower right", frameon=False)
+    fig.legend(loc="outside lower center", frameon=False, ncols=1)
     return save_figure(fig, out, style)
 
 

@@ -51,6 +51,11 @@ def day_rows(summary: dict[str, Any]) -> list[Row]:
     rows = []
     for date, v in per_day(summary, best["model"], best["rule"]).items():
         diff = v["vs_paper_rule"]["eq1"]
+        versus = (
+            ""
+            if best["rule"] == "paper"
+            else f"; vs the model's paper rule that day {_s(diff['value_s'])} s {_ci(diff['ci_s'])}"
+        )
         rows.append(
             Row(
                 f"{DAY_ROW}@{date}",
@@ -62,8 +67,7 @@ def day_rows(summary: dict[str, Any]) -> list[Row]:
                 f"{best['model']}, {best['rule']} rule; {v['attempts']} attempts, "
                 f"{_since(summary, date)} days after the training day; that day's own "
                 f"confusion and mean times; 95 % bootstrap of that day's episodes "
-                f"{_ci(v['eq1']['ci_s'])} s; vs the model's paper rule that day "
-                f"{_s(diff['value_s'])} s {_ci(diff['ci_s'])}",
+                f"{_ci(v['eq1']['ci_s'])} s{versus}",
             )
         )
     return rows
