@@ -27,6 +27,14 @@ def _two_days(ver: Traces) -> np.ndarray:
     return np.where(np.arange(ver.n) < half, "2022-09-13", "2022-09-14")
 
 
+def _verdicts(
+    split: list[days.Day], success: np.ndarray, duration: np.ndarray, decisions: dict
+) -> dict:
+    return days.verdicts(
+        days.draws(split, success, duration, decisions), days.attempts(split), 0.95
+    )
+
+
 def test_each_day_is_its_own_attempts_with_its_own_episodes() -> None:
     """A day's value is Eq. 1 on its attempts alone (its own mean times), its replicates
     resample its own episodes; another day's outcomes do not move it."""
@@ -38,7 +46,7 @@ def test_each_day_is_its_own_attempts_with_its_own_episodes() -> None:
     code = np.where(ver.success, 1, -1).astype(np.int8)  # a rule that is always right
     when = np.where(ver.success, np.nan, 6.0)
     decisions = {"paper_rule": (code, when), "other": (np.zeros_like(code), np.full(ver.n, np.nan))}
-    out = days.evaluate(split, ver.success, ver.duration_s, decisions, 0.95)
+    out = _verdicts(split, ver.success, ver.duration_s, decisions)
     for day in split:
         m = day.mask
         alone = intervals.draws(day.weights, ver.success[m], code[m], when[m], ver.duration_s[m])
@@ -50,7 +58,7 @@ def test_each_day_is_its_own_attempts_with_its_own_episodes() -> None:
         assert out["other"][day.date]["vs_paper_rule"]["eq1"]["value_s"] > 0  # never aborts
     flipped = ver.success.copy()
     flipped[labels == "2022-09-14"] = ~flipped[labels == "2022-09-14"]
-    moved = days.evaluate(split, flipped, ver.duration_s, decisions, 0.95)
+    moved = _verdicts(split, flipped, ver.duration_s, decisions)
     assert moved["paper_rule"]["2022-09-13"] == out["paper_rule"]["2022-09-13"]
     assert moved["paper_rule"]["2022-09-14"] != out["paper_rule"]["2022-09-14"]
 
@@ -65,7 +73,7 @@ def test_every_policy_gets_its_verdict_per_day() -> None:
     ctx = dataclasses.replace(ctx, by_day=split)
     code = np.where(ver.success, 1, 0).astype(np.int8)
     fixed = {"paper_rule": (code, np.where(ver.success, 5.0, np.nan))}
-    entries, fixed_intervals, _, _ = policies.evaluate(ctx, CFG, fixed)
+    entries, fixed_intervals, *_ = policies.evaluate(ctx, CFG, fixed)
     verdicts = [
         fixed_intervals["paper_rule"],
         *(e["verification_intervals"] for e in entries.values()),

@@ -139,7 +139,7 @@ def test_evaluate_pairs_each_calibrated_variant_with_its_raw_twin() -> None:
     rng = np.random.default_rng(4)
     ctx = _context(_traces(rng, 60, scale=4.0), _traces(rng, 30, scale=4.0))
     fixed = {"paper_rule": stopping.never_abort(ctx.ver), "cv_rule": stopping.never_abort(ctx.ver)}
-    entries, _, draws, _ = policies.evaluate(ctx, CFG, fixed)
+    entries, _, draws, *_ = policies.evaluate(ctx, CFG, fixed)
     cal, raw = entries["stop_commit_cal"], entries["stop_commit"]
     assert cal["kind"] == raw["kind"] == "stopping"
     assert (

@@ -37,6 +37,10 @@ def _with_days() -> dict[str, Any]:
         "verification": {"2022-09-13": 30, "2022-09-16": 30},
         "days_since_training": {"2022-09-13": 4, "2022-09-16": 7},
     }
+    m["best_vs_paper_rule_per_day"] = {
+        "reference": {"model": "paper_fcn", "rule": "paper"},
+        "days": {"2022-09-13": _verdict(-4.0, -9.0, 1.0, 0.0)},  # its eq1 part is the diff
+    }
     summary = {"value_s": 61.0, "ci_s": [55.0, 67.0], "undefined_replicates": 0}
     m["best_training_vs_verification"] = {
         "model": "paper_fcn",
@@ -56,8 +60,12 @@ def test_the_best_detector_per_day_and_its_gap() -> None:
     first = rows["verification_day_eq1_s@2022-09-13"]
     assert first.reproduced == 70.0
     assert "30 attempts, 4 days after the training day" in first.note
-    assert "[60.0, 85.0]" in first.note and "vs the model's paper rule that day -2.0" in first.note
-    assert "[75.0, —]" in rows["verification_day_eq1_s@2022-09-16"].note  # infinite upper end
+    assert "[60.0, 85.0]" in first.note
+    assert (
+        "minus paper_fcn with the paper's rule that day (paired) -4.0 s [-9.0, 1.0]" in first.note
+    )
+    second = rows["verification_day_eq1_s@2022-09-16"].note
+    assert "[75.0, —]" in second and "minus" not in second  # infinite upper end; no pair
     gap = rows["train_cv_vs_verification_gap_s"]
     assert gap.reproduced == 4.0
     assert "positive = verification slower" in gap.note and "[-5.0, 13.0]" in gap.note
@@ -73,7 +81,9 @@ def test_the_section_gives_every_verification_row_per_day() -> None:
         "| best detector",  # paper_fcn cv
         "| reference, paper's rule",
         "| best of gru",  # paper_fcn's best is its cv rule, listed already
+        "| best detector − paper_fcn paper's rule (paired)",
     ]
+    assert lines[-1].endswith("| -4.0 [-9.0, 1.0] | — |")
     assert "70.0 [60.0, 85.0]; Δ -2.0 [-5.0, 1.0]" in lines[0]
     assert "Δ" not in lines[1]
 

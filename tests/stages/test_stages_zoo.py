@@ -177,7 +177,11 @@ def test_zoo_outputs(run_dir: Path) -> None:
     assert gap["verification"]["eq1"]["value_s"] == pytest.approx(
         metrics["best"]["verification_eq1_s"]
     )
-    # one day: the day's verdict is the pooled one, replicate for replicate
+    # one day: the day's verdicts are the pooled ones, replicate for replicate
+    per_day = metrics["best_vs_paper_rule_per_day"]
+    assert per_day["days"]["2022-09-08"] == {
+        k: v for k, v in metrics["best_vs_paper_rule"].items() if k != "reference"
+    }
     for entry in metrics["models"].values():
         v = entry["paper_rule"]["verification_intervals"]
         assert v["per_day"]["2022-09-08"]["eq1"] == v["eq1"]

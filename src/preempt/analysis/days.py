@@ -54,26 +54,47 @@ def split(days: np.ndarray, episode: np.ndarray, replicates: int, seed: int) -> 
     ]
 
 
-def evaluate(
+#: {rule: {date: Draws}}: each rule's bootstrap replicates per day
+DayDraws = dict[str, dict[str, intervals.Draws]]
+
+
+def draws(
     split_days: list[Day],
     success: np.ndarray,
     duration_s: np.ndarray,
     decisions: dict[str, tuple[np.ndarray, np.ndarray]],
-    confidence: float,
-) -> dict[str, dict[str, Any]]:
-    """{rule: {date: {attempts, eq1, replay, vs_paper_rule}}} of every rule's verification
-    decisions (`decisions` by rule name, "paper_rule" among them: the paired reference)."""
-    out: dict[str, dict[str, Any]] = {name: {} for name in decisions}
-    for day in split_days:
-        m = day.mask
-        drawn = {
-            name: intervals.draws(day.weights, success[m], code[m], when[m], duration_s[m])
-            for name, (code, when) in decisions.items()
+) -> DayDraws:
+    """Each rule's point values and replicates per day, from that day's attempts only.
+    Every model's traces share the verification attempts and so a day's replicates:
+    two models' draws of one day can be paired."""
+    return {
+        name: {
+            day.date: intervals.draws(
+                day.weights, success[day.mask], code[day.mask], when[day.mask], duration_s[day.mask]
+            )
+            for day in split_days
         }
-        for name, d in drawn.items():
-            out[name][day.date] = {
-                "attempts": int(m.sum()),
+        for name, (code, when) in decisions.items()
+    }
+
+
+def verdicts(drawn: DayDraws, attempts: dict[str, int], confidence: float) -> dict[str, Any]:
+    """{rule: {date: {attempts, eq1, replay, vs_paper_rule}}} from the per-day draws
+    ("paper_rule" among the rules: the paired reference of each day)."""
+    paper = drawn["paper_rule"]
+    return {
+        name: {
+            date: {
+                "attempts": attempts[date],
                 **intervals.summary(d, confidence),
-                "vs_paper_rule": intervals.paired(d, drawn["paper_rule"], confidence),
+                "vs_paper_rule": intervals.paired(d, paper[date], confidence),
             }
-    return out
+            for date, d in by_date.items()
+        }
+        for name, by_date in drawn.items()
+    }
+
+
+def attempts(split_days: list[Day]) -> dict[str, int]:
+    """Attempts per day."""
+    return {day.date: int(day.mask.sum()) for day in split_days}

@@ -323,10 +323,13 @@ def evaluate(
     cfg: dict[str, Any],
     fixed: dict[str, Decisions],
     fixed_training: dict[str, Decisions] | None = None,
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, intervals.Draws], dict[str, Any]]:
+) -> tuple[
+    dict[str, Any], dict[str, Any], dict[str, intervals.Draws], dict[str, Any], days.DayDraws
+]:
     """(entries by policy name, intervals of the fixed rules, verification bootstrap
     draws by rule name, training bootstrap draws of the out-of-fold decisions by rule
-    name ({} without `ctx.train_weights`)) for one model.
+    name ({} without `ctx.train_weights`), verification draws per rule and recording day
+    (each rule {} without `ctx.by_day`)) for one model.
 
     `fixed`: verification decisions of the grid rules (keys "paper_rule", "cv_rule"):
     they get intervals too, and "paper_rule" is the reference of every paired difference
@@ -355,10 +358,9 @@ def evaluate(
         for name, d in draws.items()
     }
     _versus_twins(verdicts, draws, cfg["stopping"], conf)
+    day_draws = days.draws(list(ctx.by_day), ver.success, ver.duration_s, decisions_by_rule)
     if ctx.by_day:
-        per_day = days.evaluate(
-            list(ctx.by_day), ver.success, ver.duration_s, decisions_by_rule, conf
-        )
+        per_day = days.verdicts(day_draws, days.attempts(list(ctx.by_day)), conf)
         for name, by_day in per_day.items():
             verdicts[name]["per_day"] = by_day
     entries = {
@@ -371,7 +373,7 @@ def evaluate(
         }
         for name, (kind, info, training, _) in fitted.items()
     }
-    return entries, {name: verdicts[name] for name in fixed}, draws, train_draws
+    return entries, {name: verdicts[name] for name in fixed}, draws, train_draws, day_draws
 
 
 def _training_draws(ctx: Context, oof: dict[str, Decisions]) -> dict[str, intervals.Draws]:

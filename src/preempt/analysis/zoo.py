@@ -416,10 +416,11 @@ def _add_policies(
     training: dict[str, tuple[Any, Any]],
 ) -> None:
     """Every policy of `settings` into `out`; the fixed rules' verification intervals;
-    the bootstrap draws (verification and training) for the stage's paired choices."""
-    out["policies"], fixed_intervals, out["_draws"], out["_train_draws"] = policies.evaluate(
-        ctx, settings, fixed, training
-    )
+    the bootstrap draws (verification, training, verification per day) for the stage's
+    paired choices and comparisons."""
+    evaluated = policies.evaluate(ctx, settings, fixed, training)
+    out["policies"], fixed_intervals, out["_draws"], out["_train_draws"] = evaluated[:4]
+    out["_day_draws"] = evaluated[4]
     for key, value in fixed_intervals.items():
         out[key]["verification_intervals"] = value
 
@@ -547,6 +548,25 @@ def _versus_paper(
     return {"reference": {"model": reference, "rule": "paper"}, **diff}
 
 
+def _versus_paper_per_day(
+    best: dict[str, Any] | None, day_draws: dict[str, days.DayDraws], zoo: dict[str, Any]
+) -> dict[str, Any] | None:
+    """`_versus_paper` on each recording day: the best row against the reference model's
+    paper rule, paired over that day's replicates (shared by every model's traces)."""
+    reference = str(zoo["reference"])
+    if best is None or reference not in day_draws:
+        return None
+    conf = float(zoo["policies"]["bootstrap"]["confidence"])
+    mine, ref = (
+        day_draws[best["model"]][_rule_key(best["rule"])],
+        day_draws[reference]["paper_rule"],
+    )
+    return {
+        "reference": {"model": reference, "rule": "paper"},
+        "days": {d: intervals.paired(mine[d], ref[d], conf) for d in mine},
+    }
+
+
 def _training_vs_verification(
     best: dict[str, Any] | None,
     draws: dict[str, dict[str, Any]],
@@ -587,6 +607,7 @@ def summarize(
     zoo = config.section(params, "zoo")
     draws = {e["model"]: e.pop("_draws") for e in entries}
     train_draws = {e["model"]: e.pop("_train_draws") for e in entries}
+    day_draws = {e["model"]: e.pop("_day_draws") for e in entries}
     rows = table_rows(entries)
     choice = _choice(rows, entries)
     best, guard = _guarded(best_of([r for r, _ in choice]), choice, train_draws, zoo)
@@ -609,6 +630,7 @@ def summarize(
         "best": best,
         "choice": guard,
         "best_vs_paper_rule": _versus_paper(best, draws, zoo),
+        "best_vs_paper_rule_per_day": _versus_paper_per_day(best, day_draws, zoo),
         "deployed_vs_single": _versus_single(entries, draws, zoo),
         "stopping_best": best_of(stopping_rows),
         "recording_days": recording,

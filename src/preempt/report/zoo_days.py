@@ -50,12 +50,6 @@ def day_rows(summary: dict[str, Any]) -> list[Row]:
         return []
     rows = []
     for date, v in per_day(summary, best["model"], best["rule"]).items():
-        diff = v["vs_paper_rule"]["eq1"]
-        versus = (
-            ""
-            if best["rule"] == "paper"
-            else f"; vs the model's paper rule that day {_s(diff['value_s'])} s {_ci(diff['ci_s'])}"
-        )
         rows.append(
             Row(
                 f"{DAY_ROW}@{date}",
@@ -67,10 +61,23 @@ def day_rows(summary: dict[str, Any]) -> list[Row]:
                 f"{best['model']}, {best['rule']} rule; {v['attempts']} attempts, "
                 f"{_since(summary, date)} days after the training day; that day's own "
                 f"confusion and mean times; 95 % bootstrap of that day's episodes "
-                f"{_ci(v['eq1']['ci_s'])} s{versus}",
+                f"{_ci(v['eq1']['ci_s'])} s{_versus_reference(summary, date)}",
             )
         )
     return rows
+
+
+def _versus_reference(summary: dict[str, Any], date: str) -> str:
+    """The best row minus the reference's paper rule on one day, in words ('' without)."""
+    versus = summary.get("best_vs_paper_rule_per_day")
+    diff = versus and versus["days"].get(date)
+    if not diff:
+        return ""
+    eq1 = diff["eq1"]
+    return (
+        f"; minus {versus['reference']['model']} with the paper's rule that day (paired) "
+        f"{_s(eq1['value_s'])} s {_ci(eq1['ci_s'])}"
+    )
 
 
 def _finite(x: float | None) -> bool:
@@ -154,4 +161,14 @@ def section(summary: dict[str, Any]) -> list[Section]:
             delta = "" if rule == "paper" else f"; Δ {_s(diff['value_s'])} {_ci(diff['ci_s'])}"
             cells.append(f"{_s(v['eq1']['value_s'])} {_ci(v['eq1']['ci_s'])}{delta}")
         lines.append(f"| {what} | {model} | {rule} | {' | '.join(cells)} |")
+    versus = summary.get("best_vs_paper_rule_per_day")
+    if versus:
+        ref = versus["reference"]["model"]
+        cells = [
+            f"{_s(x['eq1']['value_s'])} {_ci(x['eq1']['ci_s'])}"
+            if (x := versus["days"].get(day))
+            else "—"
+            for day in dates
+        ]
+        lines.append(f"| best detector − {ref} paper's rule (paired) | | | {' | '.join(cells)} |")
     return [Section("Verification per recording day (stage zoo)", "\n".join(lines))]
