@@ -33,6 +33,13 @@ def test_it_prints_at_single_column_width_the_same_twice(
     plt.close("all")
 
 
+def test_without_a_best_detector_the_reference_is_drawn_alone(tmp_path: Path) -> None:
+    metrics = {**_with_days(), "best": None}
+    assert list(day_shift.series(metrics)) == ["reference"]
+    day_shift.make(metrics, tmp_path / "fig", Style(dpi=50, formats=("png", "pdf")))
+    plt.close("all")
+
+
 def test_metrics_without_days_are_refused() -> None:
     metrics = _with_days()
     del metrics["recording_days"]

@@ -31,13 +31,15 @@ def _rule_days(zoo: Mapping[str, Any], model: str, rule: str) -> dict[str, Any]:
 
 
 def series(zoo: Mapping[str, Any]) -> dict[str, list[tuple[int, float, float, float]]]:
-    """{name: [(days since training, Eq. 1, low, high)]} of the best detector and the
-    reference's paper rule (raises without per-day verdicts)."""
+    """{name: [(days since training, Eq. 1, low, high)]} of the best detector (where the
+    zoo has one) and the reference's paper rule (raises without recording days)."""
     best, rec = zoo.get("best"), zoo.get("recording_days")
-    if best is None or rec is None:
-        raise FigureInputError("zoo metrics have no best detector or recording days: rerun zoo")
+    if rec is None:
+        raise FigureInputError("zoo metrics have no recording days: rerun `dvc repro zoo`")
     since = rec["days_since_training"]
-    picks = {"best": (best["model"], best["rule"]), "reference": (zoo["reference"], "paper")}
+    picks = {"reference": (zoo["reference"], "paper")}
+    if best is not None:  # none where no row has a training score (every one undefined)
+        picks = {"best": (best["model"], best["rule"]), **picks}
     out: dict[str, list[tuple[int, float, float, float]]] = {}
     for name, (model, rule) in picks.items():
         days = _rule_days(zoo, model, rule)
@@ -91,7 +93,7 @@ def make(zoo: Mapping[str, Any], out: Path, style: Style) -> dict[str, Path]:
         ax.vlines(0, lo, min(hi, top), colors=c, linewidth=1.0)
         ax.scatter(
             [0],
-            [train["value_s"]],
+            [min(_num(train["value_s"]), top)],
             marker="o",
             s=18,
             facecolor="white",
