@@ -24,7 +24,8 @@ policy is fitted without the fold (for the stopping rule also its durations, for
 calibrated one also its calibrator). The final policy (and calibrator) is fitted on all
 training traces and decides the verification attempts once. Verification: confusion,
 Eq. 1 and the episode-bootstrap intervals of Eq. 1 and the replay, and the paired
-difference against the paper's rule (`preempt.analysis.intervals`).
+difference against the paper's rule (`preempt.analysis.intervals`); the same per
+recording day (`per_day`, `preempt.analysis.days`) where the context has the days.
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from preempt.analysis import calibration, intervals, stopping, timed_threshold
+from preempt.analysis import calibration, days, intervals, stopping, timed_threshold
 from preempt.analysis.select import Traces, threshold_grid
 from preempt.detect.confusion import Confusion
 from preempt.makespan.measured import eq1_prediction
@@ -59,6 +60,9 @@ class Context:
     confidence: float
     # (B, n_val) bootstrap of the training attempts: intervals of the out-of-fold scores
     train_weights: np.ndarray | None = None
+    # the verification attempts by recording day, each with its own bootstrap (none: no
+    # per-day verdicts)
+    by_day: tuple[days.Day, ...] = ()
 
 
 def report(traces: Traces, code: np.ndarray, time_s: np.ndarray) -> dict[str, Any]:
@@ -319,10 +323,13 @@ def evaluate(
     cfg: dict[str, Any],
     fixed: dict[str, Decisions],
     fixed_training: dict[str, Decisions] | None = None,
-) -> tuple[dict[str, Any], dict[str, Any], dict[str, intervals.Draws], dict[str, Any]]:
+) -> tuple[
+    dict[str, Any], dict[str, Any], dict[str, intervals.Draws], dict[str, Any], days.DayDraws
+]:
     """(entries by policy name, intervals of the fixed rules, verification bootstrap
     draws by rule name, training bootstrap draws of the out-of-fold decisions by rule
-    name ({} without `ctx.train_weights`)) for one model.
+    name ({} without `ctx.train_weights`), verification draws per rule and recording day
+    (each rule {} without `ctx.by_day`)) for one model.
 
     `fixed`: verification decisions of the grid rules (keys "paper_rule", "cv_rule"):
     they get intervals too, and "paper_rule" is the reference of every paired difference
@@ -351,6 +358,11 @@ def evaluate(
         for name, d in draws.items()
     }
     _versus_twins(verdicts, draws, cfg["stopping"], conf)
+    day_draws = days.draws(list(ctx.by_day), ver.success, ver.duration_s, decisions_by_rule)
+    if ctx.by_day:
+        per_day = days.verdicts(day_draws, days.attempts(list(ctx.by_day)), conf)
+        for name, by_day in per_day.items():
+            verdicts[name]["per_day"] = by_day
     entries = {
         name: {
             "kind": kind,
@@ -361,7 +373,7 @@ def evaluate(
         }
         for name, (kind, info, training, _) in fitted.items()
     }
-    return entries, {name: verdicts[name] for name in fixed}, draws, train_draws
+    return entries, {name: verdicts[name] for name in fixed}, draws, train_draws, day_draws
 
 
 def _training_draws(ctx: Context, oof: dict[str, Decisions]) -> dict[str, intervals.Draws]:
