@@ -101,6 +101,7 @@ def test_the_train_stage_copies_the_zoo_fit_it_would_repeat(
     path = tmp_path / "params.yaml"
     path.write_text(config.dump_params(params))
     zoo = ["--zoo-dir", str(run_dir / "zoo"), "--zoo-metrics", str(run_dir)]
+    (tmp_path / "copied" / "live" / "plots").mkdir(parents=True)  # what `dvc repro` leaves
     copied = _train(tmp_path / "copied", path, store_dir, *zoo)
     fitted = _train(tmp_path / "fitted", path, store_dir)
     seconds = [json.loads((r / "timings.json").read_text())["seconds"] for r in (copied, fitted)]
@@ -114,6 +115,15 @@ def test_the_train_stage_copies_the_zoo_fit_it_would_repeat(
     ]
     assert {**metrics[0], "exported": None} == {**metrics[1], "exported": None}
     assert (copied / "work").is_dir()  # dvc.yaml's persistent output
+    foreign = tmp_path / "foreign"
+    (foreign / "live").mkdir(parents=True)
+    (foreign / "live" / "notes.txt").write_text("not preempt's")
+    args = ["train", "--params", str(path), "--store", str(store_dir), *zoo]
+    args += ["--out", str(foreign / "model"), "--work-dir", str(foreign / "work")]
+    args += ["--live-dir", str(foreign / "live"), "--metrics", str(foreign / "m.json")]
+    assert main(args) == 2  # a folder with a file preempt did not write is never replaced
+    assert (foreign / "live" / "notes.txt").read_text() == "not preempt's"
+    assert not (foreign / "model").exists()  # refused before anything was written
 
 
 def test_a_different_training_is_not_the_zoo_fit() -> None:

@@ -66,6 +66,17 @@ def _copy_files(source: Path, target: Path) -> None:
             shutil.copyfile(path, tmp / path.name)
 
 
+def _clear_emptied(target: Path) -> None:
+    """Remove `target` if it holds folders and no file: what `dvc repro` leaves of a curves
+    folder whose files it declares as outputs (DVCLive writes no marker). Anything else
+    is left for `io.atomic_dir` to judge."""
+    if target.is_symlink() or not target.is_dir():
+        return
+    inside = list(target.rglob("*"))
+    if all(p.is_dir() and not p.is_symlink() for p in inside):
+        shutil.rmtree(target)
+
+
 def _copy_tree(source: Path, target: Path) -> None:
     """`source`'s tree of regular files as the new folder `target` (atomic)."""
     with io.atomic_dir(target) as tmp:
@@ -94,12 +105,15 @@ def copy_zoo_fit(
         raise UserError(f"{metrics}: not a zoo_train metrics file; re-run its zoo_train stage")
     record["train"] = params["train"]["name"]
     record["exported"] = [str(out_dir / Path(str(p)).name) for p in record["exported"]]
-    _copy_files(export, out_dir)
-    if live_dir is not None:
+    if live_dir is not None:  # every output checked before the first is written
         if live is None or not live.is_dir():
             raise UserError(
                 f"{live}: no DVCLive curves; re-run the zoo_train stage with --live-dir"
             )
+        _clear_emptied(live_dir)
+        io.check_output_dir(live_dir)
+    _copy_files(export, out_dir)
+    if live is not None and live_dir is not None:
         _copy_tree(live, live_dir)
     io.write_json(metrics_path, record)
     return record
