@@ -41,9 +41,8 @@ stages:
     params: [data.sample_period_s, stats, seed]
     outs: [{metrics/experiment_stats.json: {cache: false}}]
 
-  # The FCN failure predictor (the paper's; `dvc exp run -S model=gru` or `-S train=ci`
-  # for others); checkpoints persist in models/.work/train (a rerun resumes). A training
-  # that is zoo_train@${model.name}'s is copied from it, not repeated.
+  # The FCN failure predictor (`-S model=gru`, `-S train=ci` for others; a rerun resumes
+  # from models/.work/train); the same training as zoo_train@${model.name}'s is copied.
   train:
     cmd: preempt train --store ${dataset.store} --params params.yaml --out models/train
       --work-dir models/.work/train --metrics metrics/train.json --live-dir metrics/train_live
@@ -152,8 +151,7 @@ stages:
         {metrics/detect.json: {cache: false}}]
     metrics: [{metrics/detect_headline.json: {cache: false}}]
 
-  # The model zoo: each model trained with its budget (zoo.budgets); the train stage
-  # copies zoo_train@paper_fcn's fit where its training is the same.
+  # The model zoo: each model trained with its budget (zoo.budgets).
   zoo_train:
     foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:

@@ -138,3 +138,9 @@ def test_foreach_stages_expand_and_the_tool_exits_2_on_bad_input(
     (tmp_path / "times.yaml").write_text("stages_s: {fit@c: 60}\n")
     assert br.main([*argv, "--out", str(out)]) == 2
     assert "stages_s.fit@c: no such stage" in capsys.readouterr().err
+
+
+def test_dvc_yaml_stays_readable() -> None:
+    """dvc.yaml is for a person to read (issue 24: under 700 lines, generated figure stages
+    with folder deps): a stage list that grows past it wants foreach/matrix instead."""
+    assert len((PROJECT_ROOT / "dvc.yaml").read_text().splitlines()) < 700
