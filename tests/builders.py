@@ -12,6 +12,8 @@ import torch
 import yaml
 
 from preempt import config
+from preempt.analysis import calibration, intervals, policies
+from preempt.analysis.select import Traces, cv_folds
 from preempt.data.contact import ContactRule
 from preempt.data.fetch import Source, fetch
 from preempt.data.preprocess import Settings, build_store
@@ -159,3 +161,152 @@ def export_confident(params: dict[str, Any], seed: int, out: Path) -> Path:
     """`confident_scorer(params' net, seed)` exported into `out` as `preempt train` does."""
     export(_Lit(confident_scorer(params["model"]["net"], seed).model), params, out)
     return out
+
+
+# ---- policies on synthetic traces (analysis.policies and analysis.days tests) ----------
+
+POLICY_RAW = {"horizon": "any", "commit": True}
+POLICY_CAL = {"horizon": "any", "commit": True, "calibrated": True}
+POLICY_CFG: dict[str, Any] = {
+    "stopping": {"stop_commit": POLICY_RAW, "stop_commit_cal": POLICY_CAL},
+    "calibration": {"method": "temperature", "weighting": "attempt"},
+    "restart_cost_s": 0.0,
+    "fixed_point": {"iterations": 30, "tolerance_s": 1e-6},
+    "timed_threshold": {
+        "edges_s": [20.0],
+        "thresholds": {"start": 0.5, "stop": 0.9, "step": 0.1, "extra": []},
+        "rounds": 1,
+    },
+}
+
+
+def policy_traces(rng: np.random.Generator, n: int, scale: float) -> Traces:
+    """Successes end after 15-25 s, failures after 50-70 s; one window per second from
+    5 s; P(failure) = sigmoid(scale z), z ~ N(+-0.4, 1): over-confident for scale > 1."""
+    success = rng.random(n) < 0.5
+    duration = np.where(success, rng.uniform(15, 25, n), rng.uniform(50, 70, n)).round()
+    lengths = (duration - 5).astype(np.int64)
+    z = np.concatenate(
+        [rng.normal(-0.4 if s else 0.4, 1.0, k) for s, k in zip(success, lengths, strict=True)]
+    )
+    p = calibration.sigmoid(scale * z)
+    return Traces(
+        probs=np.column_stack([1 - p, p]),
+        step_time_s=np.concatenate([5.0 + np.arange(k) for k in lengths]),
+        offsets=np.concatenate([[0], np.cumsum(lengths)]).astype(np.int64),
+        success=success,
+        duration_s=duration,
+        attempt_ids=np.arange(n),
+    )
+
+
+def policy_context(val: Traces, ver: Traces, folds: int = 3) -> policies.Context:
+    """The training durations are the training traces' own attempts (as in the zoo)."""
+    return policies.Context(
+        val=val,
+        ver=ver,
+        fold=cv_folds(val.success, folds, 0),
+        train_ids=val.attempt_ids,
+        train_success=val.success,
+        train_duration_s=val.duration_s,
+        commit_threshold=0.9,
+        dt_s=1.0,
+        weights=intervals.weights(np.arange(ver.n), 50, 0),
+        confidence=0.95,
+    )
+
+
+# ---- hand-written metrics of stage zoo (report and figure tests) ---------------------
+
+ZOO_COUNTS = {"tp": 3, "fn": 1, "tn": 2, "fp": 0, "ncs": 1, "ncf": 1}
+
+
+def zoo_rule(threshold: float, offset: int, val: float | None, ver: float) -> dict[str, Any]:
+    return {
+        "threshold": threshold,
+        "start_offset_samples": offset,
+        "training_validation": {"eq1": {"derived_step1_s": val}},
+        "verification": {
+            "eq1": {"derived_step1_s": ver, "eq1_printed_s": ver - 1.0},
+            "counts": ZOO_COUNTS,
+            "mtn_s": 12.5,
+            "mtp_s": 20.0,
+        },
+    }
+
+
+def zoo_entry(name: str, period: int, paper_val: float, cv: float) -> dict[str, Any]:
+    return {
+        "model": name,
+        "decision_period": period,
+        "paper_rule": zoo_rule(0.9, 0, paper_val, 70.0),
+        "cv_rule": {**zoo_rule(0.97, 50, 60.0, 65.0), "cv_makespan_s": cv},
+    }
+
+
+def zoo_metrics() -> dict[str, Any]:
+    models = {
+        "paper_fcn": zoo_entry("paper_fcn", 1, 72.0, 61.0),
+        "gru": zoo_entry("gru", 50, 80.0, 75.0),
+    }
+    best = {
+        "model": "paper_fcn",
+        "rule": "cv",
+        "threshold": 0.97,
+        "start_offset_samples": 50,
+        "decision_period": 1,
+        "training_score_s": 61.0,
+        "verification_eq1_s": 65.0,
+    }
+    return {
+        "reference": "paper_fcn",
+        "selection": {"validation_attempts": 50, "folds": 5},
+        "measured_preemptive_s": 83.4037,
+        "best": best,
+        "models": models,
+    }
+
+
+ZOO_DAYS = {"2022-09-13": (70.0, 60.0, 85.0), "2022-09-16": (90.0, 75.0, None)}
+
+
+def day_verdict(value: float, lo: float, hi: float | None, vs: float) -> dict[str, Any]:
+    def part(v: float, ci: list[float | None]) -> dict[str, Any]:
+        return {"value_s": v, "ci_s": ci, "undefined_replicates": 0}
+
+    return {
+        "attempts": 30,
+        "eq1": part(value, [lo, hi]),
+        "replay": part(value, [lo, hi]),
+        "vs_paper_rule": {"eq1": part(vs, [vs - 3, vs + 3]), "replay": part(vs, [vs - 3, vs + 3])},
+    }
+
+
+def zoo_metrics_with_days() -> dict[str, Any]:
+    m = zoo_metrics()
+    for entry in m["models"].values():
+        for key, vs in (("paper_rule", 0.0), ("cv_rule", -2.0)):
+            per_day = {d: day_verdict(v, lo, hi, vs) for d, (v, lo, hi) in ZOO_DAYS.items()}
+            pooled = day_verdict(75.0, 65.0, 85.0, vs)
+            del pooled["attempts"]
+            entry[key]["verification_intervals"] = {**pooled, "per_day": per_day}
+    m["recording_days"] = {
+        "definition": "calendar date of the attempt's start time in the lab's local time",
+        "lab_utc_offset_h": -6.0,
+        "training": {"2022-09-09": 250},
+        "verification": {"2022-09-13": 30, "2022-09-16": 30},
+        "days_since_training": {"2022-09-13": 4, "2022-09-16": 7},
+    }
+    m["best_vs_paper_rule_per_day"] = {
+        "reference": {"model": "paper_fcn", "rule": "paper"},
+        "days": {"2022-09-13": day_verdict(-4.0, -9.0, 1.0, 0.0)},  # its eq1 part is the diff
+    }
+    summary = {"value_s": 61.0, "ci_s": [55.0, 67.0], "undefined_replicates": 0}
+    m["best_training_vs_verification"] = {
+        "model": "paper_fcn",
+        "rule": "cv",
+        "training": {"eq1": summary},
+        "verification": {"eq1": {**summary, "value_s": 65.0, "ci_s": [58.0, 74.0]}},
+        "difference": {"eq1": {**summary, "value_s": 4.0, "ci_s": [-5.0, 13.0]}},
+    }
+    return m

@@ -231,3 +231,33 @@ def test_a_folder_dependency_covers_its_modules(tmp_path: Path, dep: str) -> Non
     files["dvc.yaml"] = f"stages:\n  a:\n    cmd: preempt a\n    deps: [{dep}]\n"
     root = _tree(tmp_path, files)
     assert missing_deps(root, {"a": "preempt.stages.a"}, {}) == []
+
+
+def _test_module_imports(root: Path) -> list[str]:
+    """`file: module` for each import of one test module by another (`tests.` or a
+    `test_*` module): what the suite shares lives in tests/builders.py."""
+    found = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            names = [a.name for a in node.names] if isinstance(node, ast.Import) else []
+            if isinstance(node, ast.ImportFrom) and node.module:
+                names = [node.module]
+            for name in names:
+                if (
+                    name == "tests"
+                    or name.startswith("tests.")
+                    or name.split(".")[-1].startswith("test_")
+                ):
+                    found.append(f"{path.relative_to(root)}: {name}")
+    return found
+
+
+def test_test_modules_never_import_each_other() -> None:
+    """`pytest` as installed (no project root on sys.path) cannot import `tests.x`, and a
+    fixture shared through another test module runs that module's tests' imports too."""
+    assert _test_module_imports(PROJECT_ROOT / "tests") == []
+
+
+def test_the_test_import_check_fails_on_one(tmp_path: Path) -> None:
+    (tmp_path / "test_a.py").write_text("from tests.report.test_b import helper\n")
+    assert _test_module_imports(tmp_path) == ["test_a.py: tests.report.test_b"]

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import pandas as pd
 import pytest
+from builders import POLICY_CFG, policy_context, policy_traces
 
 from preempt.analysis import days, intervals, policies
 from preempt.analysis.select import Traces
-from tests.analysis.test_analysis_policies import CFG, _context, _traces
 
 
 def test_a_day_is_the_lab_local_calendar_date() -> None:
@@ -39,7 +39,7 @@ def test_each_day_is_its_own_attempts_with_its_own_episodes() -> None:
     """A day's value is Eq. 1 on its attempts alone (its own mean times), its replicates
     resample its own episodes; another day's outcomes do not move it."""
     rng = np.random.default_rng(0)
-    ver = _traces(rng, 40, scale=2.0)
+    ver = policy_traces(rng, 40, scale=2.0)
     labels, episode = _two_days(ver), np.arange(ver.n) // 2
     split = days.split(labels, episode, 100, 3)
     assert [d.date for d in split] == ["2022-09-13", "2022-09-14"]
@@ -67,13 +67,13 @@ def test_every_policy_gets_its_verdict_per_day() -> None:
     """With the days in the context, each rule's verification verdict holds `per_day`,
     and the days together hold every verification attempt once."""
     rng = np.random.default_rng(1)
-    val, ver = _traces(rng, 45, scale=2.0), _traces(rng, 30, scale=2.0)
-    ctx = _context(val, ver)
+    val, ver = policy_traces(rng, 45, scale=2.0), policy_traces(rng, 30, scale=2.0)
+    ctx = policy_context(val, ver)
     split = tuple(days.split(_two_days(ver), np.arange(ver.n), 50, 0))
     ctx = dataclasses.replace(ctx, by_day=split)
     code = np.where(ver.success, 1, 0).astype(np.int8)
     fixed = {"paper_rule": (code, np.where(ver.success, 5.0, np.nan))}
-    entries, fixed_intervals, *_ = policies.evaluate(ctx, CFG, fixed)
+    entries, fixed_intervals, *_ = policies.evaluate(ctx, POLICY_CFG, fixed)
     verdicts = [
         fixed_intervals["paper_rule"],
         *(e["verification_intervals"] for e in entries.values()),

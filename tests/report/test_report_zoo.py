@@ -5,54 +5,10 @@ from __future__ import annotations
 import copy
 from typing import Any
 
+from builders import zoo_metrics, zoo_rule
+
 from preempt.paper import printed
 from preempt.report import SECTIONS, zoo
-
-COUNTS = {"tp": 3, "fn": 1, "tn": 2, "fp": 0, "ncs": 1, "ncf": 1}
-
-
-def _rule(threshold: float, offset: int, val: float | None, ver: float) -> dict[str, Any]:
-    return {
-        "threshold": threshold,
-        "start_offset_samples": offset,
-        "training_validation": {"eq1": {"derived_step1_s": val}},
-        "verification": {
-            "eq1": {"derived_step1_s": ver, "eq1_printed_s": ver - 1.0},
-            "counts": COUNTS,
-            "mtn_s": 12.5,
-            "mtp_s": 20.0,
-        },
-    }
-
-
-def _entry(name: str, period: int, paper_val: float, cv: float) -> dict[str, Any]:
-    return {
-        "model": name,
-        "decision_period": period,
-        "paper_rule": _rule(0.9, 0, paper_val, 70.0),
-        "cv_rule": {**_rule(0.97, 50, 60.0, 65.0), "cv_makespan_s": cv},
-    }
-
-
-def _metrics() -> dict[str, Any]:
-    models = {"paper_fcn": _entry("paper_fcn", 1, 72.0, 61.0), "gru": _entry("gru", 50, 80.0, 75.0)}
-    best = {
-        "model": "paper_fcn",
-        "rule": "cv",
-        "threshold": 0.97,
-        "start_offset_samples": 50,
-        "decision_period": 1,
-        "training_score_s": 61.0,
-        "verification_eq1_s": 65.0,
-    }
-    return {
-        "reference": "paper_fcn",
-        "selection": {"validation_attempts": 50, "folds": 5},
-        "measured_preemptive_s": 83.4037,
-        "best": best,
-        "models": models,
-    }
-
 
 PROTOCOL = (
     "chosen on the training experiment only (50 held-out validation attempts, 5-fold CV of "
@@ -61,7 +17,7 @@ PROTOCOL = (
 
 
 def test_the_best_detector_and_the_optimised_rule() -> None:
-    rows = {r.id: r for r in zoo.fragment({"zoo": _metrics()}, {}).rows}
+    rows = {r.id: r for r in zoo.fragment({"zoo": zoo_metrics()}, {}).rows}
     assert list(rows) == [
         "best_detector",
         "best_eq1_predicted_preemptive_s",
@@ -85,7 +41,7 @@ def test_the_best_detector_and_the_optimised_rule() -> None:
 
 
 def test_the_table_has_one_line_per_model_and_rule() -> None:
-    (section,) = zoo.fragment({"zoo": _metrics()}, {}).sections
+    (section,) = zoo.fragment({"zoo": zoo_metrics()}, {}).sections
     lines = section.markdown.splitlines()
     table = [line for line in lines if line.startswith("| paper_fcn") or line.startswith("| gru")]
     no_ci = "[—, —] | — | [—, —] | — | [—, —]"  # metrics written before the intervals
@@ -100,7 +56,7 @@ def test_the_table_has_one_line_per_model_and_rule() -> None:
 
 
 def test_no_rows_without_a_best_or_the_train_stage_model() -> None:
-    m = copy.deepcopy(_metrics())
+    m = copy.deepcopy(zoo_metrics())
     m["best"] = None
     m["reference"] = "khanna_fcn"  # not among the evaluated models
     frag = zoo.fragment({"zoo": m}, {})
@@ -111,7 +67,7 @@ def test_no_rows_without_a_best_or_the_train_stage_model() -> None:
 
 def _with_policies() -> dict[str, Any]:
     """The metrics with one stopping policy and intervals, as the zoo now writes them."""
-    m = copy.deepcopy(_metrics())
+    m = copy.deepcopy(zoo_metrics())
 
     def ci(value: float, lo: float, hi: float) -> dict[str, Any]:
         return {"value_s": value, "ci_s": [lo, hi], "undefined_replicates": 0}
@@ -122,7 +78,7 @@ def _with_policies() -> dict[str, Any]:
         "vs_paper_rule": {"eq1": ci(-12.0, -18.0, -5.0), "replay": ci(-10.0, -16.0, -3.0)},
     }
     stop = {
-        **_rule(0.9, 0, 59.0, 58.0),
+        **zoo_rule(0.9, 0, 59.0, 58.0),
         "kind": "stopping",
         "cv_makespan_s": 57.0,
         "verification_intervals": verdict,
