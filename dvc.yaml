@@ -42,11 +42,10 @@ stages:
     outs: [{metrics/experiment_stats.json: {cache: false}}]
 
   # The FCN failure predictor (`-S model=gru`, `-S train=ci` for others; a rerun resumes
-  # from models/.work/train); the same training as zoo_train@${model.name}'s is copied.
+  # from models/.work/train). It repeats zoo_train@paper_fcn's fit (decision 0040).
   train:
     cmd: preempt train --store ${dataset.store} --params params.yaml --out models/train
       --work-dir models/.work/train --metrics metrics/train.json --live-dir metrics/train_live
-      --zoo-dir models/zoo_train --zoo-metrics metrics/zoo_train
       --timings metrics/timings/train.json
     deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/columns.py,
         src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py, src/preempt/log.py,
@@ -57,9 +56,8 @@ stages:
         src/preempt/training/fit.py, src/preempt/training/module.py,
         src/preempt/training/reuse.py, src/preempt/training/run.py,
         src/preempt/training/zoo_params.py, src/preempt/models, src/preempt/data/__init__.py,
-        src/preempt/data/index.py, src/preempt/data/store.py, conf/model, models/zoo_train,
-        metrics/zoo_train]
-    params: [model, train, data.window, seed, zoo.models, zoo.train, zoo.budgets]
+        src/preempt/data/index.py, src/preempt/data/store.py]
+    params: [model, train, data.window, seed]
     outs: [models/train, {models/.work/train: {persist: true}},
         {metrics/train.json: {cache: false}},
         {metrics/train_live/metrics.json: {cache: false}}]
@@ -151,7 +149,8 @@ stages:
         {metrics/detect.json: {cache: false}}]
     metrics: [{metrics/detect_headline.json: {cache: false}}]
 
-  # The model zoo: each model trained with its budget (zoo.budgets).
+  # The model zoo: each model trained with its budget (zoo.budgets; zoo_train@paper_fcn
+  # is train's training too, decision 0040).
   zoo_train:
     foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
     do:

@@ -6,7 +6,7 @@
 measured: 2026-12-15
 machine: the project's 2-core box, nearly idle (docs/timings.md)
 stages_s:
-  train: 2                     # copies zoo_train@paper_fcn's fit (2026-12-25; 552 s when it trained)
+  train: 552                   # the same training as zoo_train@paper_fcn, idle
   ablation: 521                # 9 Hydra jobs
   zoo_train@paper_fcn: 552
   zoo_train@khanna_fcn: 80

@@ -13,8 +13,9 @@ fit's seconds go to --timings. Lightning's checkpoints (best and last) live in
 With --zoo-dir and --zoo-metrics (stage zoo_train@NAME's export, metrics and curves),
 a training that composes to zoo_train@`model.name`'s is not repeated: its outputs are
 copied (`preempt.training.reuse`), the metrics naming this stage's files. Any other
-training (`dvc exp run -S train=ci`, `-S model=gru`) is fitted here, and the log says
-which setting differs.
+training (`-S train=ci`, `-S model=gru`) is fitted here, and the log says which setting
+differs. dvc.yaml does not pass them (decision 0040): a declared dependency on the zoo
+made every `dvc exp run ... train` on a clone without the cache train the zoo first.
 
 Grids run this module as a Hydra app (one job per configuration, each in its folder:
 model/, metrics.json, val_attempts.json, dvclive/):
