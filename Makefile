@@ -12,7 +12,7 @@ export MUJOCO_GL ?= egl
 # Stages call `preempt`, `dvc` and friends from the project's environment.
 export PATH := $(abspath $(BIN)):$(PATH)
 
-.PHONY: install repro repro-paper paper-stages remote test check lint format bench golden clean-venv
+.PHONY: install repro repro-paper paper-stages remote test check lint format bench golden golden-machine clean-venv
 
 install: $(STAMP) $(PLOTS_PAGE)
 
@@ -93,6 +93,11 @@ check: lint
 # output hashes that `make test` compares byte for byte. Commit it with the change of results.
 golden: $(STAMP)
 	PREEMPT_UPDATE_GOLDEN=1 $(TEST_THREADS) $(BIN)/pytest -q -p no:xdist tests/test_pipeline_real.py -k golden
+
+# The same results on another CPU (its float kernels round differently, decision 0039): add
+# this machine's set of hashes to the golden file, keeping the main set.
+golden-machine: $(STAMP)
+	PREEMPT_UPDATE_GOLDEN=machine $(TEST_THREADS) $(BIN)/pytest -q -p no:xdist tests/test_pipeline_real.py -k golden
 
 bench: $(STAMP)
 	$(BIN)/python -m benchmarks

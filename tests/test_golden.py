@@ -5,7 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import yaml
-from golden import differences, lock_outputs, read_golden, write_golden
+from golden import (
+    differences,
+    expected_outputs,
+    lock_outputs,
+    numerics_probe,
+    read_golden,
+    write_golden,
+)
 
 LOCK = {
     "schema": "2.0",
@@ -65,9 +72,36 @@ def test_an_unhashed_output_that_vanished_is_named(tmp_path: Path) -> None:
     ]
 
 
+def test_each_machine_is_checked_against_its_own_numerics(tmp_path: Path) -> None:
+    """Another CPU rounds differently: its set is added beside the main one and chosen
+    by the probe; an unknown probe is checked against the main set."""
+    golden_file = tmp_path / "golden.json"
+    main = lock_outputs(_lock(tmp_path, LOCK["stages"]))
+    write_golden(main, {}, golden_file, probe="cpu_a")
+    other = main | {"models": "other.dir"}
+    write_golden(other, {}, golden_file, probe="cpu_b", add_machine=True)
+    golden = read_golden(golden_file)
+    assert golden["outputs"] == main and golden["machines"] == {"cpu_b": other}
+    assert differences(other, golden, "cpu_b") == []
+    assert differences(main, golden, "cpu_a") == differences(main, golden, "cpu_c") == []
+    assert differences(other, golden, "cpu_c") == ["models: md5 other.dir, golden aaa.dir"]
+    assert "numerics cpu_b" in expected_outputs(golden, "cpu_b")[1]
+    assert "main set (numerics cpu_a)" in expected_outputs(golden, "cpu_c")[1]
+    # a change of results makes the run the main set and drops the stale machines
+    write_golden(other | {"r.json": "new"}, {}, golden_file, probe="cpu_b")
+    assert read_golden(golden_file)["machines"] == {}
+
+
+def test_the_numerics_probe_is_stable_and_names_the_kernels() -> None:
+    probe = numerics_probe()
+    assert probe == numerics_probe() and len(probe) == 12
+
+
 def test_the_committed_golden_file_is_well_formed() -> None:
     golden = read_golden()
-    assert set(golden) == {"outputs", "unhashed"}
+    assert set(golden) == {"outputs", "probe", "machines", "unhashed"}
     assert golden["outputs"], "the golden file lists no output"
     assert all(isinstance(v, str) and v for v in golden["unhashed"].values())
     assert not set(golden["outputs"]) & set(golden["unhashed"])
+    for probe, outputs in golden["machines"].items():
+        assert probe != golden["probe"] and set(outputs) == set(golden["outputs"]), probe

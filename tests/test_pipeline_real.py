@@ -16,7 +16,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from golden import differences, lock_outputs, read_golden, write_golden
+from golden import (
+    differences,
+    expected_outputs,
+    lock_outputs,
+    numerics_probe,
+    read_golden,
+    write_golden,
+)
 from PIL import Image
 from pipeline_copy import copy_project, run_dvc
 
@@ -49,7 +56,10 @@ def repro(tmp_path_factory: pytest.TempPathFactory, mirror: Path) -> Path:
 
     params = config.compose(CI_OVERRIDES, config_dir=repo / "conf")
     (repo / "params.yaml").write_text(config.dump_params(params))
-    done = run_dvc(repo, "repro", env={"PREEMPT_DATA_MIRROR": str(mirror)}, timeout=1500)
+    # The evaluation's bytes depend on the torch and BLAS thread counts (decision 0043): the
+    # golden sets are those of one thread, as `make test` runs, however pytest is started.
+    env = {"PREEMPT_DATA_MIRROR": str(mirror), "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+    done = run_dvc(repo, "repro", env=env, timeout=1500)
     assert done.returncode == 0, done.stdout[-5000:] + done.stderr[-5000:]
     return repo
 
@@ -173,12 +183,18 @@ def test_outputs_match_golden(repro: Path) -> None:
     """Every output's bytes as committed in tests/golden_ci_outputs.json (`make golden`)."""
     actual = lock_outputs(repro / "dvc.lock")
     golden = read_golden()
-    if os.environ.get("PREEMPT_UPDATE_GOLDEN") == "1":
-        write_golden(actual, golden["unhashed"])
+    probe = numerics_probe()
+    update = os.environ.get("PREEMPT_UPDATE_GOLDEN")
+    if update in ("1", "machine"):
+        write_golden(actual, golden["unhashed"], probe=probe, add_machine=update == "machine")
         return
-    changed = differences(actual, golden)
+    changed = differences(actual, golden, probe)
+    _, which = expected_outputs(golden, probe)
     assert not changed, (
-        "outputs of the CI-sized pipeline differ from tests/golden_ci_outputs.json:\n"
+        f"outputs of the CI-sized pipeline differ from tests/golden_ci_outputs.json, {which} "
+        f"(this machine's numerics: {probe}):\n"
         + "\n".join(changed)
-        + "\nif the change is intended, run `make golden` and commit the file with it"
+        + "\nif the change is intended, run `make golden` and commit the file with it; if"
+        " only the CPU differs (the same commit passes on another machine type, decision"
+        " 0039), `make golden-machine` adds this machine's set"
     )

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from types import MappingProxyType
+from typing import Any
 
 #: zoo model (conf/model) -> its printed name
 MODEL_NAMES: Mapping[str, str] = MappingProxyType(
@@ -68,6 +69,29 @@ def rule_name(threshold: float | None, start_offset_samples: int, sample_period_
     if start_offset_samples <= 0:
         return f"{head} from contact"
     return f"{head}, {start_offset_samples * sample_period_s:.1f} s after contact"
+
+
+#: a stopping policy's horizon (preempt.analysis.stopping) -> its printed name
+HORIZON_NAMES: Mapping[str, str] = MappingProxyType(
+    {"any": "optimal stopping", "end": "end-of-attempt stopping"}
+)
+
+
+def policy_name(record: Mapping[str, Any]) -> str:
+    """A zoo policy in words from its fitted record (metrics/zoo.json `policies.NAME`):
+    'optimal stopping, isotonic-calibrated', 'time-varying threshold θ(t)'."""
+    if record.get("kind") == "timed_threshold":
+        return "time-varying threshold θ(t)"
+    policy = record.get("policy") or {}
+    words = [HORIZON_NAMES.get(str(policy.get("horizon")), "stopping rule")]
+    calibrator = policy.get("calibrator")
+    if isinstance(calibrator, Mapping):
+        words.append(f"{calibrator_name(str(calibrator.get('method')))}-calibrated")
+    # a calibrated variant commits on the raw scale (`commit_threshold_raw`)
+    commit = policy.get("commit_threshold_raw", policy.get("commit_threshold"))
+    if commit is not None:
+        words.append(f"commits at P(success) ≥ {float(commit):.2f}")
+    return ", ".join(words)
 
 
 def decision_period_name(period: int, sample_period_s: float) -> str:

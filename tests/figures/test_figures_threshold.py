@@ -105,6 +105,23 @@ def test_no_config_key_or_sample_count_on_the_page(
     assert "GRU (decides every 0.5 s)" in text
 
 
+def test_a_chosen_policy_is_named_from_its_fitted_record(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A stopping policy has no threshold: its row names the policy, not 'no threshold'."""
+    record = {"kind": "stopping", "policy": {"horizon": "any", "commit_threshold": None,
+              "calibrator": {"method": "isotonic"}}}  # fmt: skip
+    best = {**ZOO["best"], "model": "gru@ensemble", "rule": "stop_cal", "threshold": None}
+    zoo = {**ZOO, "best": best, "models": {**ZOO["models"], "gru@ensemble": {
+        "policies": {"stop_cal": record}}}}  # fmt: skip
+    labels = [t.get_text() for t in _drawn(tmp_path, monkeypatch, zoo).axes[-1].get_yticklabels()]
+    assert "the zoo's choice: GRU, fold ensemble,\noptimal stopping, isotonic-calibrated" in labels
+    assert not any("no threshold" in label for label in labels)
+    missing = {**zoo, "best": {**best, "rule": "stop"}}
+    with pytest.raises(FigureInputError, match="'stop' is not a policy of gru@ensemble"):
+        _drawn(tmp_path, monkeypatch, missing)
+
+
 def test_an_interval_of_another_run_is_refused(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:

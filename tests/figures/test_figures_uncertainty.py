@@ -42,6 +42,15 @@ def test_plain_names_for_every_config_name() -> None:
     assert vocabulary.calibrator_name("identity") == "raw"
     assert vocabulary.rule_name(0.9, 0, 0.02) == "θ 0.90 from contact"
     assert vocabulary.rule_name(0.79, 300, 0.02) == "θ 0.79, 6.0 s after contact"
+    timed = {"kind": "timed_threshold"}
+    assert vocabulary.policy_name(timed) == "time-varying threshold θ(t)"
+    raw = {"kind": "stopping", "policy": {"horizon": "end", "commit_threshold": 0.9}}
+    assert vocabulary.policy_name(raw) == "end-of-attempt stopping, commits at P(success) ≥ 0.90"
+    cal = {"horizon": "any", "calibrator": {"method": "platt"}, "commit_threshold": 0.4,
+           "commit_threshold_raw": 0.9}  # fmt: skip
+    assert vocabulary.policy_name({"kind": "stopping", "policy": cal}) == (
+        "optimal stopping, Platt-calibrated, commits at P(success) ≥ 0.90"
+    )
     assert vocabulary.decision_period_name(25, 0.02) == "decides every 0.5 s"
     assert vocabulary.decision_period_name(1, 0.02) == "decides every sample"
 

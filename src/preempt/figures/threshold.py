@@ -42,7 +42,7 @@ from preempt.figures.style import (
     save_figure,
 )
 from preempt.figures.uncertainty import INTERVAL_WORDS
-from preempt.vocabulary import decision_period_name, model_name, rule_name
+from preempt.vocabulary import decision_period_name, model_name, policy_name, rule_name
 
 #: zoo model colours and dashes (panels B and C), in zoo order; the paper FCN is "ours";
 #: orange, blue and green are left to the reactive, preemptive and oracle lines
@@ -149,12 +149,10 @@ def points(curves: dict[str, Any], zoo: dict[str, Any], sample_period_s: float) 
             )
     best = zoo.get("best") or {}
     if best.get("verification_eq1_s") is not None:
-        words = rule_name(
-            best.get("threshold"), int(best.get("start_offset_samples", 0)), sample_period_s
-        )
+        rule = _best_rule(zoo, best, sample_period_s)
         out.append(
             Point(
-                f"the zoo's choice: {model_name(best['model'])}, {words}",
+                f"the zoo's choice: {model_name(best['model'])},{rule}",
                 best["verification_eq1_s"],
                 best["verification_eq1_ci_low_s"],
                 best["verification_eq1_ci_high_s"],
@@ -163,6 +161,22 @@ def points(curves: dict[str, Any], zoo: dict[str, Any], sample_period_s: float) 
             )
         )
     return out
+
+
+def _best_rule(zoo: dict[str, Any], best: dict[str, Any], sample_period_s: float) -> str:
+    """The zoo's chosen rule in words, after a space: a threshold rule, or on a line of its
+    own (a policy's name is long) the fitted policy it names."""
+    if best.get("threshold") is not None:
+        offset = int(best.get("start_offset_samples", 0))
+        return " " + rule_name(best["threshold"], offset, sample_period_s)
+    policies = ((zoo.get("models") or {}).get(best["model"]) or {}).get("policies") or {}
+    record = policies.get(best.get("rule"))
+    if not isinstance(record, dict):
+        raise FigureInputError(
+            f"zoo.json: best rule {best.get('rule')!r} is not a policy of {best['model']}; "
+            "rerun stage zoo"
+        )
+    return "\n" + policy_name(record)
 
 
 def _paired_text(zoo: dict[str, Any]) -> str | None:
