@@ -94,7 +94,7 @@ check: lint
 golden: $(STAMP)
 	PREEMPT_UPDATE_GOLDEN=1 $(TEST_THREADS) $(BIN)/pytest -q -p no:xdist tests/test_pipeline_real.py -k golden
 
-# The same results on another CPU (its float kernels round differently, decision 0039): add
+# The same results on another CPU (its float kernels round differently, decision 0043): add
 # this machine's set of hashes to the golden file, keeping the main set.
 golden-machine: $(STAMP)
 	PREEMPT_UPDATE_GOLDEN=machine $(TEST_THREADS) $(BIN)/pytest -q -p no:xdist tests/test_pipeline_real.py -k golden

@@ -13,9 +13,11 @@ list by moving timings out of hashed outputs.
 Training is bit for bit reproducible on one machine, not across CPUs: the float kernels
 (oneDNN, MKL) pick their vector code and so their rounding by the CPU, and the weights of
 the CI-sized training differ in the last bits between two machine types (decision
-0039). The golden file therefore holds one set of hashes per kind of float arithmetic,
+0043). The golden file therefore holds one set of hashes per kind of float arithmetic,
 named by `numerics_probe` (a few training steps of the paper's FCN, hashed): the check
 compares with this machine's set where the file has one, else with the main set.
+Evaluation rounds by the thread count too, so every set is that of one thread (make
+test's environment, which the pipeline test sets for its `dvc repro`).
 """
 
 from __future__ import annotations

@@ -92,7 +92,7 @@ def test_each_machine_is_checked_against_its_own_numerics(tmp_path: Path) -> Non
     assert read_golden(golden_file)["machines"] == {}
 
 
-def test_the_numerics_probe_is_stable_and_names_the_kernels() -> None:
+def test_the_numerics_probe_is_stable() -> None:
     probe = numerics_probe()
     assert probe == numerics_probe() and len(probe) == 12
 

@@ -196,5 +196,5 @@ def test_outputs_match_golden(repro: Path) -> None:
         + "\n".join(changed)
         + "\nif the change is intended, run `make golden` and commit the file with it; if"
         " only the CPU differs (the same commit passes on another machine type, decision"
-        " 0039), `make golden-machine` adds this machine's set"
+        " 0043), `make golden-machine` adds this machine's set"
     )
