@@ -31,13 +31,15 @@ TOP_LAYERS = ("preempt.stages", "preempt.report", "preempt.cli")
 #: the dispatcher every stage passes through; it holds no stage logic (see cli.py)
 DISPATCH = "preempt.cli"
 # Modules allowed deferred imports, each for start-up time: the command dispatcher; the Ray
-# launcher, which Hydra's plugin scan imports on every start (Ray takes seconds); and the
-# makespan calculator, which answers at once (SymPy, SciPy, pandas, Hydra where used).
+# launcher, which Hydra's plugin scan imports on every start (Ray takes seconds); the
+# makespan calculator, which answers at once (SymPy, SciPy, pandas, Hydra where used); and
+# `preempt threshold`, which draws (matplotlib) only with --plot.
 LAZY_IMPORTERS = {
     DISPATCH,
     "hydra_plugins.preempt_ray_launcher.ray_launcher",
     "preempt.stages.makespan",
     "preempt.stages._makespan_calc",
+    "preempt.stages.threshold",
 }
 
 
@@ -81,7 +83,8 @@ def nested_imports(src: Path) -> list[str]:
 
 
 def _interpolate(text: str, params: Mapping[str, Any], item: Mapping[str, str]) -> str:
-    """DVC's `${a.b}` and `${item}` substitution, enough for our dvc.yaml."""
+    """DVC's `${a.b}`, `${item}`, `${key}` and `${item.X}` substitution, enough for our
+    dvc.yaml."""
 
     def value(match: re.Match[str]) -> str:
         key = match.group(1)
@@ -104,11 +107,20 @@ def expand_stages(dvc_yaml: Path, params: Mapping[str, Any]) -> Iterator[tuple[s
         items = stage["foreach"]
         if isinstance(items, str):
             items = _lookup(params, items.strip("${}"))
-        for item in items:
-            sub = {"item": str(item), "key": str(item)}
+        for key, sub in _foreach(items):
             body = stage["do"]
             deps = [_interpolate(str(d), params, sub) for d in body.get("deps", [])]
-            yield f"{name}@{item}", _interpolate(body["cmd"], params, sub), deps
+            yield f"{name}@{key}", _interpolate(body["cmd"], params, sub), deps
+
+
+def _foreach(items: list | dict) -> Iterator[tuple[str, dict[str, str]]]:
+    """(key, substitutions) per item: a list's `${item}`, a dict's `${key}` and `${item.X}`."""
+    if isinstance(items, dict):
+        for key, fields in items.items():
+            yield str(key), {"key": str(key), **{f"item.{k}": str(v) for k, v in fields.items()}}
+    else:
+        for item in items:
+            yield str(item), {"item": str(item), "key": str(item)}
 
 
 def _lookup(params: Mapping[str, Any], key: str) -> Any:

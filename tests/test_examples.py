@@ -15,7 +15,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from own_task_data import scores_csv
+from own_task_data import SESSIONS, scores_csv, scores_sessions_csv
 
 from preempt.cli import main
 from preempt.data.store import Store
@@ -44,6 +44,7 @@ def test_the_page_shows_every_example() -> None:
     shown = " ".join(" ".join(c) for c in doc_commands())
     for path in ("examples/counts.yaml", "examples/retry_graph.yaml", "examples/scores.csv"):
         assert path in shown
+    assert "examples/scores_sessions.csv" in shown
     assert "examples/attempts" in shown
 
 
@@ -56,6 +57,21 @@ def test_every_documented_command_runs(argv: list[str], scratch: Path) -> None:
 
 def test_scores_example_is_the_documented_synthetic_task() -> None:
     assert (EXAMPLES / "scores.csv").read_text() == scores_csv(60, seed=16)
+    assert (EXAMPLES / "scores_sessions.csv").read_text() == scores_sessions_csv(25, seed=7)
+
+
+def test_sessions_example_keeps_its_sessions_apart(scratch: Path, capsys) -> None:
+    """Three sessions, each judged by a rule chosen on the other two; the classifier
+    drifts on the later ones, so the first session's out-of-fold makespan is the lowest."""
+    assert main(["threshold", "examples/scores_sessions.csv", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    per = out["per_session"]
+    assert [r["session"] for r in per] == [name for name, *_ in SESSIONS]
+    assert [r["attempts"] for r in per] == [25, 25, 25]
+    assert out["cross_validation"] == "leave-one-session-out CV over 3 sessions"
+    assert per[0]["makespan_s"] == out["between_sessions_s"]["min"]
+    assert main(["threshold", "examples/scores.csv", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["per_session"] is None
 
 
 def test_counts_example_is_the_rates_example(scratch: Path, capsys) -> None:

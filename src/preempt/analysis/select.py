@@ -244,8 +244,16 @@ def cross_validate(
 ) -> Selection:
     """K-fold choice of (δ, θ); the final rule is chosen on all attempts (module doc)."""
     s = np.asarray(success, dtype=bool)
+    return cross_validate_on(grid, s, duration_s, cv_folds(s, folds, seed), folds)[0]
+
+
+def cross_validate_on(
+    grid: Grid, success: np.ndarray, duration_s: np.ndarray, fold: np.ndarray, folds: int
+) -> tuple[Selection, np.ndarray, np.ndarray]:
+    """`cross_validate` on given folds (`fold[i]` in [0, folds): attempt i's), with each
+    attempt's out-of-fold decision (code, time): the rule chosen without its fold's."""
+    s = np.asarray(success, dtype=bool)
     n = s.size
-    fold = cv_folds(s, folds, seed)
     oof_code = np.zeros(n, dtype=np.int8)
     oof_time = np.full(n, np.nan)
     fold_values: list[float | None] = []
@@ -273,7 +281,7 @@ def cross_validate(
     cv = grid_makespan(oof_code[None], oof_time[None], s, duration_s)[0]
     surface = grid_makespan(grid.code, grid.time_s, s, duration_s)
     d, t = argmin_cell(surface)
-    return Selection(
+    selection = Selection(
         threshold=float(grid.thresholds[t]),
         start_offset_samples=int(grid.start_offsets[d]),
         makespan_s=float(surface[d, t]),
@@ -282,6 +290,7 @@ def cross_validate(
         fold_rules=fold_rules,
         surface_s=surface,
     )
+    return selection, oof_code, oof_time
 
 
 def threshold_grid(spec: dict[str, Any]) -> np.ndarray:

@@ -3,7 +3,8 @@
 Eq. 1's predicted makespan (derived chain, unit step) on all the attempts of the scores
 file against the threshold θ, one line per start offset δ; the reactive makespan of the
 same attempts (Eq. 9, derived) as a line; the chosen rule with its cross-validated
-(out-of-fold) prediction and bootstrap interval. Not a paper figure (no DVC stage).
+(out-of-fold) prediction and bootstrap interval; the title names the CV (by session where
+the file has sessions). Not a paper figure (no DVC stage).
 """
 
 from __future__ import annotations
@@ -43,6 +44,6 @@ def draw(choice: RuleChoice, out: Path, style: Style | None = None) -> Path:
         )  # fmt: skip
     ax.set_xlabel("decision threshold θ (abort when score > θ)")
     ax.set_ylabel("predicted preemptive makespan (s)")
-    ax.set_title(f"{choice.attempts} attempts, {choice.folds}-fold CV")
+    ax.set_title(f"{choice.attempts} attempts, {choice.cv_folds.describe()}")
     ax.legend(fontsize=style.font_size - 2)
     return save_figure(fig, out.with_suffix(""), style)["png"]

@@ -1,17 +1,21 @@
 """Choose the makespan-optimal decision rule for your own classifier from its score traces.
 
-SCORES is a CSV with the header `attempt,time_s,score,outcome[,duration_s]`: one row per
-score your classifier emitted during an attempt (time_s from the attempt's start, score
-= its P(failure) in [0, 1], outcome success/failure of the attempt); see docs/formats.md
-and examples/scores.csv. The rule aborts an attempt when the score exceeds θ from its
-δ-th row on; θ and δ are chosen by K-fold cross-validation of Eq. 1 (the zoo's rule
-search, `preempt.analysis.select`). Prints the rule, its cross-validated makespan with
-a bootstrap interval, the reactive makespan of the same attempts and the saving;
---counts writes the rule's out-of-fold outcome counts for `preempt makespan decide`,
---plot the threshold curve.
+SCORES is a CSV with the header `attempt,time_s,score,outcome[,duration_s][,session]`: one
+row per score your classifier emitted during an attempt (time_s from the attempt's start,
+score = its P(failure) in [0, 1], outcome success/failure of the attempt, session any text
+naming when it was recorded); see docs/formats.md, examples/scores.csv and
+examples/scores_sessions.csv. The rule aborts an attempt when the score exceeds θ from
+its δ-th row on; θ and δ are chosen by K-fold cross-validation of Eq. 1 (the zoo's rule
+search, `preempt.analysis.select`); with two or more sessions each fold is whole
+sessions, so every attempt is judged by a rule chosen without its session, and each
+session's out-of-fold makespan is printed too. Prints the rule, its cross-validated
+makespan with a bootstrap interval, the reactive makespan of the same attempts and the
+saving, and what the interval covers; --counts writes the rule's out-of-fold outcome
+counts for `preempt makespan decide`, --plot the threshold curve.
 
 Example:
   preempt threshold examples/scores.csv --folds 5 --plot threshold.png --counts counts.yaml
+  preempt threshold examples/scores_sessions.csv --json
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import re
 import sys
 from pathlib import Path
 from typing import Any
@@ -33,7 +38,6 @@ from preempt.analysis.threshold import (
     choose_rule,
     read_scores,
 )
-from preempt.figures import rule_curve
 from preempt.stages.arguments import SEED, SEED_RANGE, integer, real
 
 log = logging.getLogger(__name__)
@@ -57,12 +61,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="ROWS",
         help="start offsets δ to try, in rows of each attempt, in [0, 1e6]",
     )
-    parser.add_argument("--folds", type=integer(2, 1000), default=5, help="CV folds, in [2, 1000]")
+    parser.add_argument(
+        "--folds",
+        type=integer(2, 1000),
+        default=5,
+        help="CV folds, in [2, 1000]; with sessions, folds of whole sessions (one session "
+        "per fold when there are at most this many)",
+    )
     parser.add_argument(
         "--bootstrap",
         type=integer(100, 100_000),
         default=DEFAULT_BOOTSTRAP,
-        help="bootstrap resamples of the attempts, in [100, 1e5]",
+        help="bootstrap resamples of the attempts (within each session), in [100, 1e5]",
     )
     parser.add_argument(
         "--interval-mass",
@@ -84,7 +94,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     outpaths.check({"--counts": args.counts, "--plot": args.plot}, inputs=[args.scores])
-    traces, _ids = read_scores(args.scores)
+    scores = read_scores(args.scores)
+    traces = scores.traces
     thresholds = DEFAULT_THRESHOLDS if args.thresholds is None else np.array(args.thresholds)
     choice = choose_rule(
         traces,
@@ -94,6 +105,7 @@ def run(args: argparse.Namespace) -> int:
         seed=args.seed,
         bootstrap=args.bootstrap,
         mass=args.interval_mass,
+        session=scores.session,
     )
     out = choice.as_dict()
     if args.counts is not None:
@@ -102,6 +114,8 @@ def run(args: argparse.Namespace) -> int:
             tmp.write_text(yaml.safe_dump(counts, sort_keys=False))
         out["counts_file"] = str(args.counts)
     if args.plot is not None:
+        from preempt.figures import rule_curve  # matplotlib only when a plot is asked for
+
         out["plot"] = str(rule_curve.draw(choice, args.plot))
     text = json.dumps(out, indent=2, allow_nan=False) if args.json else _words(out)
     sys.stdout.write(text + "\n")
@@ -109,7 +123,8 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _words(out: dict[str, Any]) -> str:
-    """The choice in words: the rule, its prediction, the baseline and the decision."""
+    """The choice in words: the rule, its prediction, the baseline, the decision and what
+    the interval covers (per session where there are sessions)."""
     rule, mass = out["rule"], 100 * out["interval_mass"]
     lo, hi = out["predicted_interval_s"]
     slo, shi = out["saving_interval_s"]
@@ -121,7 +136,7 @@ def _words(out: dict[str, Any]) -> str:
     lines = [
         f"rule: abort when score > {rule['threshold']:.4g}, from row {rule['start_offset_rows']} "
         "of each attempt on (chosen on all attempts)",
-        f"predicted makespan ({out['folds']}-fold CV, out of fold, Eq. 1 derived): "
+        f"predicted makespan ({out['cross_validation']}, out of fold, Eq. 1 derived): "
         f"{out['predicted_makespan_s']:.2f} s "
         f"({mass:.0f} % bootstrap interval {lo:.2f} .. {hi:.2f} s)",
         f"in sample at this rule: {out['in_sample_makespan_s']:.2f} s; "
@@ -130,5 +145,41 @@ def _words(out: dict[str, Any]) -> str:
         f"saving: {out['saving_s']:+.2f} s ({mass:.0f} % interval {slo:+.2f} .. {shi:+.2f} s)",
         f"decision: {verdict}",
     ]
+    if out["per_session"] is None:
+        first, *rest = re.split(r"(?<=\.) ", out["caveat"])  # a sentence a line
+        lines += [f"caveat: {first}", *(f"  {r}" for r in rest)]
+    else:
+        lines += _session_lines(out)
     lines += [f"wrote {out[k]}" for k in ("counts_file", "plot") if k in out]
     return "\n".join(lines)
+
+
+#: the most sessions named one by one in the words (all of them are in --json)
+SHOWN_SESSIONS = 6
+
+
+def _session_lines(out: dict[str, Any]) -> list[str]:
+    """Each session's out-of-fold makespan, and their spread against the interval."""
+    rows = out["per_session"]
+    shown = [
+        f"{r['session']} {_seconds(r['makespan_s'])} ({r['attempts']} attempts)"
+        for r in rows[:SHOWN_SESSIONS]
+    ]
+    more = f"; {len(rows) - SHOWN_SESSIONS} more in --json" if len(rows) > SHOWN_SESSIONS else ""
+    spread, (lo, hi) = out["between_sessions_s"], out["predicted_interval_s"]
+    between = (
+        "no session has a defined out-of-fold makespan"
+        if spread["min"] is None
+        else f"{spread['min']:.2f} .. {spread['max']:.2f} s"
+        + ("" if spread["sd"] is None else f", SD {spread['sd']:.2f} s")
+        + f", against an interval {hi - lo:.2f} s wide"
+    )
+    return [
+        f"per session (out of fold, each decided by a rule chosen without it): "
+        f"{'; '.join(shown)}{more}",
+        f"between sessions: {between}. {out['caveat']}",
+    ]
+
+
+def _seconds(value: float | None) -> str:
+    return "undefined" if value is None else f"{value:.2f} s"
