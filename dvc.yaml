@@ -42,7 +42,7 @@ stages:
     outs: [{metrics/experiment_stats.json: {cache: false}}]
 
   # The FCN failure predictor (`-S model=gru`, `-S train=ci` for others; a rerun resumes
-  # from models/.work/train). It repeats zoo_train@paper_fcn's fit (decision 0040).
+  # from models/.work/train). zoo_train@paper_fcn copies it when it is the zoo's (0044).
   train:
     cmd: preempt train --store ${dataset.store} --params params.yaml --out models/train
       --work-dir models/.work/train --metrics metrics/train.json --live-dir metrics/train_live
@@ -54,8 +54,7 @@ stages:
         src/preempt/stages/train.py, src/preempt/training/__init__.py,
         src/preempt/training/data.py, src/preempt/training/epoch_log.py,
         src/preempt/training/fit.py, src/preempt/training/module.py,
-        src/preempt/training/reuse.py, src/preempt/training/run.py,
-        src/preempt/training/zoo_params.py, src/preempt/models, src/preempt/data/__init__.py,
+        src/preempt/training/run.py, src/preempt/models, src/preempt/data/__init__.py,
         src/preempt/data/index.py, src/preempt/data/store.py]
     params: [model, train, data.window, seed]
     outs: [models/train, {models/.work/train: {persist: true}},
@@ -66,12 +65,11 @@ stages:
           cache: false
           x: step
 
-  # The training ablation (conf/ablation): one Hydra sweep of `python -m
-  # preempt.stages.train -m` over arms x seeds, each job exporting into models/ablation;
-  # the jobs compose conf/ (hence the conf deps and the train stage's module).
+  # The training ablation (conf/ablation): one Hydra sweep of the train stage's module over
+  # arms x seeds, each job's export to models/ablation; the jobs compose conf/ (conf deps).
   ablation:
     cmd: preempt ablation --store ${dataset.store} --params params.yaml --runs models/ablation
-      --timings metrics/timings/ablation.json
+      --work-dir models/.work/ablation --timings metrics/timings/ablation.json
     deps: ["${dataset.store}", src/preempt/__init__.py, src/preempt/columns.py,
         src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py, src/preempt/log.py,
         src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
@@ -86,10 +84,9 @@ stages:
     params: [ablation.name, ablation.arms, ablation.seeds, ablation.n_jobs,
         ablation.threads, ablation.max_attempts, ablation.val_fraction, ablation.stream,
         ablation.windows, data.window]
-    outs: [models/ablation]
+    outs: [models/ablation, {models/.work/ablation: {persist: true}}]
 
-  # Each job's model with the paper's rule on its validation attempts: the table (mean
-  # ± SD over seeds) and the paired comparisons (an evaluation stage: seconds).
+  # Each job's model with the paper's rule on its validation attempts (mean ± SD, paired).
   ablation_eval:
     cmd: preempt ablation_eval --store ${dataset.store} --params params.yaml
       --runs models/ablation --out metrics/ablation
@@ -109,8 +106,7 @@ stages:
         {metrics/ablation/summary.json: {cache: false}},
         {metrics/ablation/comparison.json: {cache: false}}]
 
-  # The makespan model: closed forms from the chains of Fig. 3 against Eq. 9 / Eq. 1 as
-  # printed; the Fig. 6 sweep around detect's operating point.
+  # Closed forms from Fig. 3's chains against Eq. 9 / Eq. 1; the Fig. 6 sweep around detect.
   makespan:
     cmd: preempt makespan stage --stats metrics/experiment_stats.json --params params.yaml
       --operating-point metrics/detect_operating_point.json --metrics metrics/makespan.json
@@ -149,28 +145,36 @@ stages:
         {metrics/detect.json: {cache: false}}]
     metrics: [{metrics/detect_headline.json: {cache: false}}]
 
-  # The model zoo: each model trained with its budget (zoo.budgets; zoo_train@paper_fcn
-  # is train's training too, decision 0040).
+  # The model zoo: each model trained with its budget (zoo.budgets). zoo_train@paper_fcn
+  # copies train's fit where it is the same training (`twin`: flags and deps; 0044).
   zoo_train:
-    foreach: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
+    foreach:
+      paper_fcn: {twin: --train-dir models/train --train-metrics metrics/train.json --train-live
+          metrics/train_live, fit: models/train, metrics: metrics/train.json, live: metrics/train_live}
+      khanna_fcn: &no_twin {twin: "", fit: src/preempt/training/reuse.py,
+        metrics: src/preempt/training/reuse.py, live: src/preempt/training/reuse.py}
+      gru: *no_twin
+      transformer: *no_twin
+      minirocket: *no_twin
     do:
-      cmd: preempt zoo_train ${item} --store ${dataset.store} --params params.yaml
-        --out models/zoo_train/${item} --metrics metrics/zoo_train/${item}.json --no-progress
-        --live-dir metrics/zoo_train/${item}_live --timings metrics/timings/zoo_train@${item}.json
-      deps: ["${dataset.store}", "conf/model/${item}.yaml", src/preempt/__init__.py,
-          src/preempt/columns.py, src/preempt/config.py, src/preempt/errors.py,
-          src/preempt/io.py, src/preempt/paths.py, src/preempt/progress.py,
-          src/preempt/readers.py, src/preempt/schema.py, src/preempt/timings.py,
-          src/preempt/stages/__init__.py, src/preempt/stages/zoo_train.py,
-          src/preempt/training/__init__.py, src/preempt/training/data.py,
-          src/preempt/training/epoch_log.py, src/preempt/training/fit.py,
-          src/preempt/training/module.py, src/preempt/training/run.py,
+      cmd: preempt zoo_train ${key} --store ${dataset.store} --params params.yaml
+        --out models/zoo_train/${key} --metrics metrics/zoo_train/${key}.json --no-progress
+        --live-dir metrics/zoo_train/${key}_live --timings metrics/timings/zoo_train@${key}.json
+        ${item.twin}
+      deps: ["${dataset.store}", "conf/model/${key}.yaml", "${item.fit}", "${item.metrics}",
+          "${item.live}", src/preempt/__init__.py, src/preempt/columns.py,
+          src/preempt/config.py, src/preempt/errors.py, src/preempt/io.py,
+          src/preempt/paths.py, src/preempt/progress.py, src/preempt/readers.py,
+          src/preempt/schema.py, src/preempt/timings.py, src/preempt/stages/__init__.py,
+          src/preempt/stages/zoo_train.py, src/preempt/training/__init__.py,
+          src/preempt/training/data.py, src/preempt/training/epoch_log.py,
+          src/preempt/training/fit.py, src/preempt/training/module.py,
+          src/preempt/training/reuse.py, src/preempt/training/run.py,
           src/preempt/training/zoo_params.py, src/preempt/models,
-          src/preempt/data/__init__.py, src/preempt/data/index.py,
-          src/preempt/data/store.py]
-      params: [zoo.models, "zoo.budgets.${item}", zoo.train, data.window, seed]
-      outs: ["models/zoo_train/${item}", {"metrics/zoo_train/${item}.json": {cache: false}},
-          {"metrics/zoo_train/${item}_live": {cache: false}}]
+          src/preempt/data/__init__.py, src/preempt/data/index.py, src/preempt/data/store.py]
+      params: [zoo.models, "zoo.budgets.${key}", zoo.train, data.window, seed]
+      outs: ["models/zoo_train/${key}", {"metrics/zoo_train/${key}.json": {cache: false}},
+          {"metrics/zoo_train/${key}_live": {cache: false}}]
 
   # K-fold cross-fitting (docs/crossfit.md): fold models without their fold and the plan;
   # zoo.crossfit.budget {} trains each fold as the zoo trains the model.
@@ -214,8 +218,7 @@ stages:
       outs: ["metrics/crossfit/${item}_oof.npz",
           {"metrics/crossfit/${item}.json": {cache: false}}]
 
-  # Issue 17's extra-data ablation: crossfit@NAME's folds, each also trained on the
-  # preemptive experiment's attempts its recorded detector let run.
+  # Issue 17's extra data: crossfit@NAME's folds, each also on the preemptive completed attempts.
   crossfit_extra:
     foreach: [khanna_fcn]
     do:
@@ -241,8 +244,7 @@ stages:
       outs: ["models/crossfit_extra/${item}",
           {"models/.work/crossfit_extra/${item}": {persist: true}}]
 
-  # Issue 17's pretraining ablation: NAME fitted on collect's simulated attempts first,
-  # its weights starting every fold's fit of crossfit@NAME's folds.
+  # Issue 17's pretraining: NAME fitted on collect's attempts starts each crossfit@NAME fold.
   crossfit_pretrain:
     foreach: [khanna_fcn]
     do:
@@ -312,8 +314,7 @@ stages:
       outs: ["metrics/crossfit_pretrain/${item}_oof.npz",
           {"metrics/crossfit_pretrain/${item}.json": {cache: false}}]
 
-  # Every zoo model through one protocol, the cross-fits as NAME@ensemble / NAME@refit;
-  # the rules and the best detector chosen on training only.
+  # Every zoo model and cross-fit (NAME@ensemble, @refit); rules chosen on training only.
   zoo:
     cmd: preempt zoo --store ${dataset.store} --params params.yaml --zoo-dir models/zoo_train
       --crossfit-dir models/crossfit --crossfit-traces metrics/crossfit

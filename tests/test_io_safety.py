@@ -349,7 +349,12 @@ def _argv(command: str, out: Path, tmp_path: Path) -> list[str]:
             "--metrics", str(tmp_path / "m"), *p,
         ],
         "ablation": [
-            "ablation", "--store", str(tmp_path / "store"), "--runs", str(out), *p,
+            "ablation", "--store", str(tmp_path / "store"), "--runs", str(out),
+            "--work-dir", str(tmp_path / "w"), *p,
+        ],
+        "ablation-work": [
+            "ablation", "--store", str(tmp_path / "store"), "--runs", str(tmp_path / "runs"),
+            "--work-dir", str(out), *p,
         ],
         "crossfit": [
             "crossfit", "gru", "--store", str(tmp_path / "store"), "--out", str(out),
@@ -378,6 +383,7 @@ COMMANDS = [
     "train",
     "zoo_train",
     "ablation",
+    "ablation-work",
     "crossfit",
     "crossfit_extra",
     "sim_closed_loop",
@@ -518,24 +524,28 @@ def test_sim_calibration_writes_its_files_into_a_folder_and_keeps_the_rest(
     assert target.read_bytes() == b"%PDF"
 
 
-def test_ablation_force_resets_the_runs_folder_before_the_sweep(
+def test_ablation_replaces_its_runs_folder_only_after_the_sweep(
     user_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
+    """--force allows replacing --runs, but only a finished sweep does: an interrupted one
+    leaves it as it was; the work dir is emptied and marked before the sweep."""
     import preempt.stages.ablation
 
     class StopError(Exception):
         pass
 
     seen = []
+    work = tmp_path / "work"
 
     def sweep(cmd: list[str], **kwargs: object) -> None:
-        seen.append(sorted(_files(user_dir)))
+        seen.append((sorted(_files(user_dir)), sorted(_files(work))))
         raise StopError
 
     monkeypatch.setattr(preempt.stages.ablation.subprocess, "run", sweep)
+    before = _files(user_dir)
     argv = ["ablation", "--store", str(tmp_path / "store"), "--runs", str(user_dir)]
+    argv += ["--work-dir", str(work)]
     with pytest.raises(StopError):
         main([*argv, "--params", str(PARAMS), "--force"])
-    assert seen == [[MARKER]]  # emptied and marked: the next run replaces it freely
-    with pytest.raises(StopError):
-        main([*argv, "--params", str(PARAMS)])
+    assert seen == [(sorted(before), [MARKER])]
+    assert _files(user_dir) == before

@@ -11,9 +11,11 @@ from __future__ import annotations
 import subprocess
 from pathlib import Path
 
+import networkx as nx
 import pytest
 from dvc.dependency.param import ParamsDependency
 from dvc.repo import Repo
+from dvc.stage import PipelineStage
 from pipeline_copy import copy_project, run_dvc
 
 from preempt import config, paper_path
@@ -119,19 +121,38 @@ def _leaves(params: dict, prefix: str = "") -> dict[str, object]:
     return out
 
 
+#: the branch stage that reads the train stage's fit: it copies it or fits its own, and
+#: writes the zoo's fit either way (decision 0044), so nothing after it re-runs
+TWIN = "zoo_train@paper_fcn"
+
+
+def _reached_not_through(stage: str, start: set[str]) -> set[str]:
+    """Stages downstream of `start` on some path that avoids `stage`."""
+    graph = Repo(str(PROJECT_ROOT)).index.graph.copy()  # edges: reader -> what it reads
+    stages = [n for n in graph.nodes if isinstance(n, PipelineStage)]
+    graph.remove_nodes_from([n for n in stages if n.name == stage])
+    return {
+        n.name
+        for n in stages
+        if n.name != stage and {getattr(d, "name", None) for d in nx.descendants(graph, n)} & start
+    }
+
+
 @pytest.mark.parametrize("overrides", [["model=khanna_fcn", "train=ci"], ["model=gru"]])
 def test_a_model_experiment_reruns_no_branch(
     overrides: list[str], upstream: dict[str, set[str]]
 ) -> None:
     """`dvc exp run -S model=... -S train=ci` re-runs train and what reads its outputs only:
     the zoo and the simulator have their own model and training (zoo.train,
-    sim.closed_loop.model/.train), so their params do not change."""
+    sim.closed_loop.model/.train), so their params do not change; the one branch stage that
+    reads train's fit is zoo_train@paper_fcn, whose outputs do not follow it."""
     base, exp = _leaves(config.compose([])), _leaves(config.compose(overrides))
     changed = sorted(k for k in base.keys() | exp.keys() if base.get(k) != exp.get(k))
     assert changed and all(k.split(".")[0] in ("model", "train") for k in changed), changed
     direct = _stages_reading(changed)
-    assert "train" in direct
-    rerun = direct | {s for s, ups in upstream.items() if ups & direct}
+    assert "train" in direct and TWIN not in direct
+    assert "train" in upstream[TWIN]
+    rerun = direct | _reached_not_through(TWIN, direct)
     assert {"detect", "makespan"} <= rerun
     assert not [s for s in rerun if paper_path.is_branch(s)], sorted(rerun)
     assert not {"fetch", "preprocess", "experiment_stats"} & rerun

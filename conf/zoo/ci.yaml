@@ -6,7 +6,7 @@ name: ci
 train: {threads: 1}    # CI's own pin (conf/train/ci.yaml): zoo.train is the paper's otherwise
 budgets:
   paper_fcn:
-    # = conf/train/ci.yaml, so the train stage copies this fit (its log cadence included)
+    # = conf/train/ci.yaml, so zoo_train@paper_fcn copies train's fit (log cadence included)
     train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 2, limit_train_batches: 4, log_every_n_steps: 1}}
   khanna_fcn:
     train: {max_attempts: 24, val_fraction: 0.25, val_stride: 5, trainer: {max_epochs: 1, limit_train_batches: 2}}

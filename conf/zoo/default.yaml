@@ -8,7 +8,8 @@ defaults:
 name: default
 # every model is trained by zoo_train@NAME: its conf/model config and zoo.train with the
 # budget below merged over them (CPU budgets, not tuned values; the four rivals took
-# 7 min in all on the shared 2-core box, paper_fcn the paper's 250 epochs as `train`)
+# 7 min in all on the shared 2-core box, paper_fcn the paper's 250 epochs: `train`'s fit,
+# copied where it composes to the same training, decision 0044)
 models: [paper_fcn, khanna_fcn, gru, transformer, minirocket]
 # the paired reference of every comparison: this model with the paper's rule
 reference: paper_fcn

@@ -23,6 +23,7 @@ from preempt.detect.confusion import Confusion
 from preempt.detect.offline import decide
 from preempt.detect.rule import DecisionRule
 from preempt.detect.scorer import TorchScorer, load_scorer
+from preempt.io import MARKER
 from preempt.makespan.measured import eq1_prediction
 from preempt.report import ablation as report_ablation
 from preempt.training.fit import code_fingerprint, export, fit
@@ -199,6 +200,28 @@ def test_a_job_without_its_validation_attempts_is_one_line(
     assert not (tmp_path / "out").exists()
 
 
+#: what each job's export holds (the stage's output marker aside)
+EXPORTED = {"model/model.pt", "model/detector.onnx", "metrics.json", VAL_ATTEMPTS,
+            ".hydra/overrides.yaml"}  # fmt: skip
+
+
+def _check_exports(runs: Path) -> None:
+    """Each job's export holds what ablation_eval reads and nothing of the run: no
+    checkpoint, log or path of the machine (so the folder hashes the same on a re-run)."""
+    files = {p.relative_to(runs).as_posix() for p in runs.rglob("*") if p.is_file()}
+    files = {f for f in files if not f.endswith(MARKER)}
+    jobs = sorted({f.split("/")[0] for f in files}, key=int)
+    assert jobs == [str(k) for k in range(6)]
+    for job in jobs:
+        assert {f.split("/", 1)[1] for f in files if f.startswith(job + "/")} == EXPORTED
+        metrics = json.loads((runs / job / "metrics.json").read_text())
+        model = runs / job / "model"
+        assert metrics["exported"] == [str(model / n) for n in ("model.pt", "detector.onnx")]
+        overrides = yaml.safe_load((runs / job / ".hydra" / "overrides.yaml").read_text())
+        assert any(o.startswith("+ablation/arm=") for o in overrides)
+        assert not [o for o in overrides if o.startswith(("+store=", "+timings="))]
+
+
 @pytest.mark.slow  # over ~7 s: make test runs it, make check does not
 def test_ablation_stage_fits_and_ablation_eval_tabulates(store_dir: Path, tmp_path: Path) -> None:
     """`preempt ablation` with `ablation=ci`: a real Hydra sweep (3 arms x 2 seeds, joblib
@@ -210,13 +233,15 @@ def test_ablation_stage_fits_and_ablation_eval_tabulates(store_dir: Path, tmp_pa
     params_file.write_text(config.dump_params(params))
     out, runs, timings = tmp_path / "metrics", tmp_path / "runs", tmp_path / "timings.json"
     common = ["--store", str(store_dir), "--params", str(params_file), "--runs", str(runs)]
-    assert cli_main(["ablation", *common, "--timings", str(timings)]) == 0
+    work = ["--work-dir", str(tmp_path / "work")]
+    assert cli_main(["ablation", *common, *work, "--timings", str(timings)]) == 0
     record = json.loads(timings.read_text())
     assert record["stage"] == "ablation" and record["seconds"]["total"] > 0
     assert sorted(record["seconds"]["jobs"], key=int) == [str(k) for k in range(6)]
     assert all(j["total"] > 0 for j in record["seconds"]["jobs"].values())
     for job in runs.glob("*/metrics.json"):
         assert not [w for w in _words(json.loads(job.read_text())) if "wall" in w]
+    _check_exports(runs)
     assert not out.exists()  # the table is ablation_eval's
     assert cli_main(["ablation_eval", *common, "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())

@@ -71,7 +71,7 @@ def test_the_seconds_go_to_the_timings_record(
     calls: list[list[str]] = []
     monkeypatch.setattr(stage.subprocess, "run", _fake_sweep({0: 3.5, 1: 4.0, 10: 2.0}, calls))
     argv = ["ablation", "--store", str(tmp_path / "store"), "--params", str(PARAMS)]
-    argv += ["--runs", str(tmp_path / "runs")]
+    argv += ["--runs", str(tmp_path / "runs"), "--work-dir", str(tmp_path / "work")]
     record = tmp_path / "timings" / "ablation.json"
     assert cli.main([*argv, "--timings", str(record)]) == 0
     seconds = json.loads(record.read_text())["seconds"]

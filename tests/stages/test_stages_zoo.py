@@ -21,7 +21,7 @@ from preempt.detect.scorer import load_scorer
 from preempt.figures.style import FigureInputError, Style
 from preempt.figures.threshold import draw
 from preempt.report import zoo as report
-from preempt.training.reuse import zoo_difference
+from preempt.training.reuse import train_difference
 from preempt.training.zoo_params import model_params
 
 OVERRIDES = [
@@ -89,53 +89,60 @@ def _files(root: Path) -> dict[str, bytes]:
     return {str(p.relative_to(root)): p.read_bytes() for p in files}
 
 
-def test_the_train_stage_copies_the_zoo_fit_it_would_repeat(
+def test_the_zoo_copies_the_train_fit_it_would_repeat(
     run_dir: Path, store_dir: Path, tmp_path: Path
 ) -> None:
-    """Where the train stage's training composes to zoo_train@paper_fcn's, it copies that fit,
+    """Where zoo_train@paper_fcn's training composes to the train stage's, it copies that fit,
     and the copy is byte for byte what fitting again writes (issue 24: each training once)."""
     params = config.load_params(run_dir / "params.yaml")
     same = model_params(params, "paper_fcn")
     params["model"], params["train"] = same["model"], {**same["train"], "name": "mine"}
-    assert zoo_difference(params) is None
+    assert train_difference(params, "paper_fcn") is None
     path = tmp_path / "params.yaml"
     path.write_text(config.dump_params(params))
-    zoo = ["--zoo-dir", str(run_dir / "zoo"), "--zoo-metrics", str(run_dir)]
-    (tmp_path / "copied" / "live" / "plots").mkdir(parents=True)  # what `dvc repro` leaves
-    copied = _train(tmp_path / "copied", path, store_dir, *zoo)
-    fitted = _train(tmp_path / "fitted", path, store_dir)
-    seconds = [json.loads((r / "timings.json").read_text())["seconds"] for r in (copied, fitted)]
-    assert seconds[0]["copied"] == 1.0 and "copied" not in seconds[1]
-    for part in ("model", "live"):
-        assert _files(copied / part) == _files(fitted / part) != {}
-    metrics = [json.loads((r / "metrics.json").read_text()) for r in (copied, fitted)]
-    assert metrics[0]["train"] == "mine"
+    trained = _train(tmp_path / "train", path, store_dir)
+    twin = ["--train-dir", str(trained / "model"), "--train-metrics", str(trained / "metrics.json")]
+    twin += ["--train-live", str(trained / "live")]
+    copied = tmp_path / "copied"
+    (copied / "live" / "plots").mkdir(parents=True)  # what `dvc repro` leaves
+    args = ["zoo_train", "paper_fcn", "--params", str(path), "--store", str(store_dir)]
+    args += ["--out", str(copied / "model"), "--live-dir", str(copied / "live")]
+    args += ["--timings", str(copied / "timings.json")]
+    assert main([*args, "--metrics", str(copied / "metrics.json"), *twin]) == 0
+    assert json.loads((copied / "timings.json").read_text())["seconds"]["copied"] == 1.0
+    assert _files(copied / "model") == _files(run_dir / "zoo" / "paper_fcn") != {}
+    assert _files(copied / "live") == _files(run_dir / "paper_fcn_live") != {}
+    metrics = [
+        json.loads(p.read_text()) for p in (copied / "metrics.json", run_dir / "paper_fcn.json")
+    ]
+    assert metrics[0]["train"] == same["train"]["name"] != "mine"  # the zoo's training, named
     assert metrics[0]["exported"] == [
         str(copied / "model" / n) for n in ("model.pt", "detector.onnx")
     ]
     assert {**metrics[0], "exported": None} == {**metrics[1], "exported": None}
-    assert (copied / "work").is_dir()  # dvc.yaml's persistent output
     foreign = tmp_path / "foreign"
     (foreign / "live").mkdir(parents=True)
     (foreign / "live" / "notes.txt").write_text("not preempt's")
-    args = ["train", "--params", str(path), "--store", str(store_dir), *zoo]
-    args += ["--out", str(foreign / "model"), "--work-dir", str(foreign / "work")]
-    args += ["--live-dir", str(foreign / "live"), "--metrics", str(foreign / "m.json")]
-    assert main(args) == 2  # a folder with a file preempt did not write is never replaced
+    args = ["zoo_train", "paper_fcn", "--params", str(path), "--store", str(store_dir), *twin]
+    args += ["--out", str(foreign / "model"), "--live-dir", str(foreign / "live")]
+    assert main([*args, "--metrics", str(foreign / "m.json")]) == 2  # never replaced
     assert (foreign / "live" / "notes.txt").read_text() == "not preempt's"
     assert not (foreign / "model").exists()  # refused before anything was written
 
 
-def test_a_different_training_is_not_the_zoo_fit() -> None:
+def test_a_different_training_is_not_the_train_fit() -> None:
     """Only a label or resumption may differ; the first real difference is named."""
     params = config.compose(["train=ci", "zoo=ci"])
-    assert zoo_difference(params) is None
-    assert zoo_difference({**params, "train": {**params["train"], "resume": False}}) is None
+    assert train_difference(params, "paper_fcn") is None
+    resumed = {**params, "train": {**params["train"], "resume": False}}
+    assert train_difference(resumed, "paper_fcn") is None
     trainer = {**params["train"]["trainer"], "max_epochs": 3}
-    why = zoo_difference({**params, "train": {**params["train"], "trainer": trainer}})
-    assert why == "train.trainer.max_epochs: 3 here, 2 in the zoo's"
-    assert "is not in zoo.models" in str(
-        zoo_difference(config.compose(["model=gru", "zoo.models=[paper_fcn]"]))
+    why = train_difference(
+        {**params, "train": {**params["train"], "trainer": trainer}}, "paper_fcn"
+    )
+    assert why == "train.trainer.max_epochs: 2 in the zoo's, 3 in the train stage's"
+    assert train_difference(params, "gru") == (
+        "model.name: the train stage fits 'paper_fcn', not 'gru'"
     )
 
 

@@ -13,7 +13,7 @@ to comparison.json; the report stage's rows `ablation_<id>_*` are
 edit of the rule or Eq. 1 costs seconds, not the sweep.
 
 Example:
-  preempt ablation_eval --store data/store --params params.yaml --runs runs/ablation \\
+  preempt ablation_eval --store data/store --params params.yaml --runs models/ablation \\
       --out metrics/ablation
 """
 

@@ -10,12 +10,9 @@ fit's seconds go to --timings. Lightning's checkpoints (best and last) live in
 --work-dir; an interrupted run resumes from last.ckpt when rerun. The report stage's row
 `fcn_parameters` is `preempt.report.train`'s.
 
-With --zoo-dir and --zoo-metrics (stage zoo_train@NAME's export, metrics and curves),
-a training that composes to zoo_train@`model.name`'s is not repeated: its outputs are
-copied (`preempt.training.reuse`), the metrics naming this stage's files. Any other
-training (`-S train=ci`, `-S model=gru`) is fitted here, and the log says which setting
-differs. dvc.yaml does not pass them (decision 0040): a declared dependency on the zoo
-made every `dvc exp run ... train` on a clone without the cache train the zoo first.
+Stage zoo_train@`model.name` copies this fit where the zoo's training of that model
+composes to the same one (`preempt.training.reuse`, decision 0044), so the paper FCN is
+trained once and an experiment on this stage never waits for the zoo.
 
 Grids run this module as a Hydra app (one job per configuration, each in its folder:
 model/, metrics.json, val_attempts.json, dvclive/):
@@ -27,14 +24,13 @@ and `preempt train_aggregate multirun/<date>/<time>` tabulates a sweep (mean ± 
 Example:
   preempt train --store data/store --params params.yaml --out models/train \\
       --work-dir models/.work/train --metrics metrics/train.json \\
-      --live-dir metrics/train_live --zoo-dir models/zoo_train --zoo-metrics metrics/zoo_train
+      --live-dir metrics/train_live
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import time
 from pathlib import Path
 from typing import Any
 
@@ -48,7 +44,6 @@ from preempt import log as plog
 from preempt.errors import UserError
 from preempt.paths import CONF_DIR
 from preempt.stages import add_paths
-from preempt.training import reuse
 from preempt.training.run import VAL_ATTEMPTS, run_one
 
 log = logging.getLogger(__name__)
@@ -64,64 +59,25 @@ OUTPUTS = {
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_paths(parser, OUTPUTS)
-    parser.add_argument(
-        "--zoo-dir",
-        type=Path,
-        default=None,
-        help="the zoo_train exports (NAME/ each): the same training is copied, not repeated",
-    )
-    parser.add_argument(
-        "--zoo-metrics",
-        type=Path,
-        default=None,
-        help="the zoo_train metrics and curves (NAME.json, NAME_live/), with --zoo-dir",
-    )
     parser.add_argument("--timings", type=Path, help=timings.HELP)
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("--force", action="store_true", help=io.FORCE_HELP)
 
 
-def _reused(params: dict[str, Any], args: argparse.Namespace) -> bool:
-    """Copy zoo_train@`model.name`'s fit when it is this training; False: fit here."""
-    if args.zoo_dir is None or args.zoo_metrics is None:
-        return False
-    name, why = params["model"]["name"], reuse.zoo_difference(params)
-    if why is not None:
-        log.info("train: fitting %s here, not zoo_train@%s's fit (%s)", name, name, why)
-        return False
-    reuse.copy_zoo_fit(
-        params,
-        args.zoo_dir / name,
-        args.zoo_metrics / f"{name}.json",
-        args.zoo_metrics / f"{name}_live",
-        args.out,
-        args.metrics,
-        args.live_dir,
-    )
-    args.work_dir.mkdir(parents=True, exist_ok=True)  # dvc.yaml's persistent output
-    log.info("train: %s is zoo_train@%s's fit, copied to %s", name, name, args.out)
-    return True
-
-
 def run(args: argparse.Namespace) -> int:
     params = config.load_params(args.params)
-    t0 = time.perf_counter()
     with io.output_dirs(args.out, force=args.force):  # refused before, not after, training
-        if _reused(params, args):
-            seconds = {"total": time.perf_counter() - t0, "copied": 1.0}
-        else:
-            fitted = run_one(
-                params,
-                args.store,
-                args.work_dir,
-                args.out,
-                args.metrics,
-                args.live_dir,
-                progress=not args.no_progress,
-            )
-            seconds = {"total": fitted.fit_s}
+        fitted = run_one(
+            params,
+            args.store,
+            args.work_dir,
+            args.out,
+            args.metrics,
+            args.live_dir,
+            progress=not args.no_progress,
+        )
     if args.timings is not None:
-        timings.record(args.timings, "train", seconds)
+        timings.record(args.timings, "train", {"total": fitted.fit_s})
     return 0
 
 

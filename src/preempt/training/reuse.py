@@ -1,11 +1,13 @@
-"""The train stage's fit where it is a zoo model's: the same training, so run once.
+"""A zoo model's fit where it is the train stage's: the same training, so run once.
 
 `train` (params `model`, `train`) and `zoo_train@NAME` (conf/model/NAME, `zoo.train`,
 `zoo.budgets.NAME`) fit with the same code (`preempt.training.run.run_one`). Where the
 two compose to the same configuration, the two fits are the same function of the same
-inputs and write the same bytes, so the train stage copies zoo_train@NAME's export
-instead of fitting again (issue 24). Labels (`train.name`) and resumption
-(`train.resume`) name or continue a fit without changing it, so they do not count.
+inputs and write the same bytes, so zoo_train@NAME copies the train stage's export
+instead of fitting again (issue 24, decision 0044). The copy goes this way round so that
+an experiment on `train` alone (`dvc exp run -S train=ci train`) never waits for the zoo.
+Labels (`train.name`) and resumption (`train.resume`) name or continue a fit without
+changing it, so they do not count.
 """
 
 from __future__ import annotations
@@ -21,7 +23,7 @@ from preempt.training.zoo_params import model_params
 #: train-section keys that do not change a fit: its label and whether it resumes
 NOT_THE_FIT = frozenset({"name", "resume"})
 
-#: a zoo_train metrics file is a few kB; anything far larger is not one
+#: a train metrics file is a few kB; anything far larger is not one
 METRICS_MAX_BYTES = 1 << 20
 
 
@@ -44,15 +46,15 @@ def first_difference(a: Any, b: Any, where: str = "") -> str | None:
             if found is not None:
                 return found
         return None
-    return None if a == b else f"{where}: {a!r} here, {b!r} in the zoo's"
+    return None if a == b else f"{where}: {a!r} in the zoo's, {b!r} in the train stage's"
 
 
-def zoo_difference(params: dict[str, Any]) -> str | None:
-    """Why the train stage's fit is not zoo_train@`model.name`'s (None: it is the same)."""
-    name = str(params["model"].get("name"))
-    if name not in (params.get("zoo") or {}).get("models", []):
-        return f"model.name: {name!r} is not in zoo.models"
-    return first_difference(fit_config(params), fit_config(model_params(params, name)))
+def train_difference(params: dict[str, Any], name: str) -> str | None:
+    """Why zoo_train@`name`'s fit is not the train stage's (None: it is the same)."""
+    trained = params["model"].get("name")
+    if trained != name:
+        return f"model.name: the train stage fits {trained!r}, not {name!r}"
+    return first_difference(fit_config(model_params(params, name)), fit_config(params))
 
 
 def _copy_files(source: Path, target: Path) -> None:
@@ -60,7 +62,7 @@ def _copy_files(source: Path, target: Path) -> None:
     entries = sorted(source.iterdir())
     odd = [p.name for p in entries if p.is_symlink() or not p.is_file()]
     if odd:
-        raise UserError(f"{source}: {odd[0]} is not a regular file; re-run its zoo_train stage")
+        raise UserError(f"{source}: {odd[0]} is not a regular file; re-run the train stage")
     with io.atomic_dir(target) as tmp:
         for path in entries:
             shutil.copyfile(path, tmp / path.name)
@@ -82,15 +84,15 @@ def _copy_tree(source: Path, target: Path) -> None:
     with io.atomic_dir(target) as tmp:
         for path in sorted(source.rglob("*")):
             if path.is_symlink() or not (path.is_file() or path.is_dir()):
-                raise UserError(f"{path}: not a regular file; re-run its zoo_train stage")
+                raise UserError(f"{path}: not a regular file; re-run the train stage")
             if path.is_file():
                 dest = tmp / path.relative_to(source)
                 dest.parent.mkdir(parents=True, exist_ok=True)
                 shutil.copyfile(path, dest)
 
 
-def copy_zoo_fit(
-    params: dict[str, Any],
+def copy_train_fit(
+    eff: dict[str, Any],
     export: Path,
     metrics: Path,
     live: Path | None,
@@ -98,18 +100,16 @@ def copy_zoo_fit(
     metrics_path: Path,
     live_dir: Path | None,
 ) -> dict[str, Any]:
-    """The zoo fit (`export`, its `metrics` file and `live` curves) as the train stage's
-    outputs; the metrics name this stage's training and exported files."""
-    record = readers.load_json_object(metrics, "zoo_train metrics", METRICS_MAX_BYTES)
+    """The train stage's fit (`export`, its `metrics` file and `live` curves) as the zoo
+    model's outputs; the metrics name the zoo's training (`eff`) and exported files."""
+    record = readers.load_json_object(metrics, "train metrics", METRICS_MAX_BYTES)
     if not isinstance(record.get("exported"), list):
-        raise UserError(f"{metrics}: not a zoo_train metrics file; re-run its zoo_train stage")
-    record["train"] = params["train"]["name"]
+        raise UserError(f"{metrics}: not a train metrics file; re-run the train stage")
+    record["train"] = eff["train"]["name"]
     record["exported"] = [str(out_dir / Path(str(p)).name) for p in record["exported"]]
     if live_dir is not None:  # every output checked before the first is written
         if live is None or not live.is_dir():
-            raise UserError(
-                f"{live}: no DVCLive curves; re-run the zoo_train stage with --live-dir"
-            )
+            raise UserError(f"{live}: no DVCLive curves; re-run the train stage with --live-dir")
         _clear_emptied(live_dir)
         io.check_output_dir(live_dir)
     _copy_files(export, out_dir)
