@@ -8,7 +8,8 @@ from typing import Any
 
 import numpy as np
 import pytest
-from matplotlib.collections import LineCollection
+from matplotlib.collections import LineCollection, PolyCollection
+from matplotlib.colors import to_rgb
 from matplotlib.figure import Figure
 from PIL import Image
 
@@ -26,6 +27,12 @@ def _model(values: list[float], period: int = 1) -> dict[str, Any]:
             "thresholds": THRESHOLDS,
             "verification_offset0_s": values,
             "training_cv_s": [v - 10 for v in values],
+            "verification_offset0_band_s": {
+                "lo": [v - 8 for v in values],
+                "hi": [v + 12 for v in values[:-1]] + [None],  # the last: infinite
+                "confidence": 0.9,
+                "replicates": 200,
+            },
         },
         "paper_rule": {"threshold": 0.9, "verification_s": values[4], "start_offset_samples": 0},
         "cv_rule": {"threshold": 0.8, "verification_s": values[3], "start_offset_samples": 150},
@@ -37,6 +44,8 @@ CURVES = {
     "models": {
         "paper_fcn": _model([95.0, 90.0, 80.0, 75.0, 74.0, 90.0]),
         "gru": _model([300.0, 860.0, 150.0, 100.0, 98.0, 103.0], period=25),
+        "paper_fcn@ensemble": _model([93.0, 88.0, 79.0, 76.0, 77.0, 91.0]),
+        "gru@ensemble": _model([250.0, 700.0, 140.0, 96.0, 95.0, 101.0]),
     },
 }
 
@@ -48,7 +57,7 @@ def _intervals(value: float) -> dict[str, Any]:
 ZOO = {
     "models": {
         name: {rule: _intervals(m[rule]["verification_s"]) for rule in ("paper_rule", "cv_rule")}
-        for name, m in CURVES["models"].items()
+        for name, m in threshold.single_models(CURVES["models"]).items()
     },
     "best": {
         "model": "paper_fcn@ensemble",
@@ -144,3 +153,41 @@ def test_cross_fitted_entries_are_left_out_of_the_curves() -> None:
     models = {"paper_fcn": 1, "paper_fcn@ensemble": 2, "gru": 3, "gru@refit": 4}
     assert list(threshold.single_models(models)) == ["paper_fcn", "gru"]
     assert np.isnan(threshold._y([None, 1.0])[0])
+
+
+def _bands(ax: Any) -> list[Any]:
+    return [c for c in ax.collections if isinstance(c, PolyCollection)]
+
+
+def test_the_verification_curves_carry_their_bootstrap_band(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A: the reference model's band; B: the zoo's choice's (a cross-fitted choice drawn
+    as a line of its own), both named with the data's confidence, light, edgeless."""
+    fig = _drawn(tmp_path, monkeypatch, ZOO)
+    ax, bx, ax_key, bx_key, _ = fig.axes
+    (a_band,) = _bands(ax)
+    (b_band,) = _bands(bx)
+    top = ax.get_ylim()[1]
+    ys = a_band.get_paths()[0].vertices[:, 1]
+    assert np.isclose(ys.min(), 74.0 - 8) and ys.max() > top  # the infinite bound: off the top
+    assert a_band.get_alpha() < 0.5 and not a_band.get_linewidth().any()
+    assert np.allclose(a_band.get_facecolor()[0][:3], to_rgb(ax.get_lines()[0].get_color()))
+    assert np.isclose(b_band.get_paths()[0].vertices[:, 1].min(), 76.0 - 8)  # the ensemble's
+    keys = " ".join(t.get_text() for k in (ax_key, bx_key) for t in k.get_legend().get_texts())
+    assert "verification set, 90 % episode bootstrap" in keys
+    assert "the zoo's choice: paper's FCN, fold ensemble\n(90 % episode bootstrap)" in keys
+    single = {**ZOO, "best": {**ZOO["best"], "model": "gru"}}
+    bx = _drawn(tmp_path, monkeypatch, single).axes[1]
+    (b_band,) = _bands(bx)
+    assert np.isclose(b_band.get_paths()[0].vertices[:, 1].min(), 98.0 - 8)  # the GRU's
+
+
+def test_curves_without_a_band_are_refused(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An older zoo_curves.json (no band): refused, naming the key and the fix."""
+    old = {**CURVES["models"]["paper_fcn"]}
+    old["curves"] = {k: v for k, v in old["curves"].items() if k != "verification_offset0_band_s"}
+    curves = {**CURVES, "models": {**CURVES["models"], "paper_fcn": old}}
+    monkeypatch.setattr(threshold, "save_figure", lambda fig, out, style: {})
+    with pytest.raises(FigureInputError, match="verification_offset0_band_s; rerun stage zoo"):
+        threshold.make(curves, ZOO, None, BOUNDS, tmp_path / "t", Style(), PERIOD_S)

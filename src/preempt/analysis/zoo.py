@@ -11,6 +11,9 @@
 3. Each rule once on the verification set: confusion, MTS/MTF/MTN/MTP and Eq. 1
    (`preempt.makespan.measured.eq1_prediction`, as stage detect reports it, so the
    forms agree with results row `eq1_predicted_preemptive_s`).
+4. The curves for fig_threshold: Eq. 1 against θ, the verification curve at offset 0
+   with its per-threshold band over the same episode-bootstrap replicates as the
+   verification intervals (`offset0_band`).
 
 `evaluate_zoo` runs every model and gathers the stage's metrics, curves and table
 (`preempt.analysis.zoo_table`).
@@ -26,6 +29,7 @@ import numpy as np
 
 from preempt import config
 from preempt.analysis import days, intervals, policies
+from preempt.analysis.bounds import ours_arrays
 from preempt.analysis.select import (
     Grid,
     Traces,
@@ -40,7 +44,7 @@ from preempt.analysis.zoo_table import best_of, point, table_rows
 from preempt.data.episodes import group_episodes
 from preempt.detect.confusion import Confusion, durations
 from preempt.detect.offline import start_indices, stream_traces
-from preempt.detect.rule import DecisionRule
+from preempt.detect.rule import NONE, POS, DecisionRule
 from preempt.io import json_safe
 from preempt.makespan.measured import eq1_prediction
 from preempt.training.data import WindowDataModule
@@ -163,7 +167,8 @@ def _curves(
     folds: int,
     seed: int,
 ) -> dict[str, Any]:
-    """Makespan against threshold for fig_threshold (key `curves`)."""
+    """Makespan against threshold for fig_threshold (key `curves`; `evaluate_traces`
+    adds the verification band, `offset0_band`, once the bootstrap weights are drawn)."""
     best_d_per_t = np.argmin(surface_val, axis=0)
     cols = np.arange(g_val.thresholds.size)
     return {
@@ -174,6 +179,35 @@ def _curves(
         "verification_offset0_s": _curve(surface_ver[0]),
         "verification_best_offset_s": _curve(surface_ver[best_d_per_t, cols]),
         "best_offset_per_threshold": [int(g_val.start_offsets[d]) for d in best_d_per_t],
+    }
+
+
+def offset0_band(grid: Grid, traces: Traces, w: np.ndarray, confidence: float) -> dict[str, Any]:
+    """Per-threshold percentile band of Eq. 1 (derived chain, unit step, the form of
+    `grid_makespan`) at start offset 0 over the episode-bootstrap replicates `w` (B, n),
+    the zoo's verification weights (`policies.Context.weights`), so the band and the
+    points' `verification_intervals` come from the same draws. The convention of
+    `intervals.interval`: a replicate where Eq. 1 is undefined (0 / 0) or infeasible
+    (no success Pos or non-classified, `grid_makespan`'s INFEASIBLE) counts as an
+    infinite makespan and is kept. Key `verification_offset0_band_s` of the curves:
+    {lo, hi} per threshold (None where the bound is infinite), confidence, replicates.
+    One (B, n) product per threshold: B x n floats at a time."""
+    s = np.asarray(traces.success, dtype=bool)
+    w = np.asarray(w, dtype=np.float64)
+    lo = np.full(grid.thresholds.size, np.nan)
+    hi = np.full(grid.thresholds.size, np.nan)
+    for t in range(grid.thresholds.size):
+        code, when = grid.code[0, t], grid.time_s[0, t]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            value = ours_arrays(w, s, code, when, traces.duration_s)[intervals.EQ1_KEY]
+        feasible = w @ (((code == POS) | (code == NONE)) & s).astype(np.float64) > 0
+        value = np.where(feasible & ~np.isnan(value), value, np.inf)
+        lo[t], hi[t] = intervals.interval(value, confidence)
+    return {
+        "lo": _curve(lo),
+        "hi": _curve(hi),
+        "confidence": float(confidence),
+        "replicates": int(w.shape[0]),
     }
 
 
@@ -372,6 +406,9 @@ def evaluate_traces(
     }
     t2 = time.perf_counter()
     ctx = _policy_context(store, params, val, ver, fold, float(rule.threshold))
+    out["curves"]["verification_offset0_band_s"] = offset0_band(
+        g_ver, ver, ctx.weights, ctx.confidence
+    )
     fixed = {
         "paper_rule": (g_ver.code[d_paper, t_paper], g_ver.time_s[d_paper, t_paper]),
         "cv_rule": (g_ver.code[d_cv, t_cv], g_ver.time_s[d_cv, t_cv]),

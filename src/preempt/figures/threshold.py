@@ -19,8 +19,13 @@ bounds, the authors' measured detector, its points at θ 0.90 and at the CV-chos
 B: every zoo model's verification curve with its CV-chosen threshold; a curve above the
 common y range is marked on the top edge and named. C: every model's predicted makespan
 at θ 0.90 and at its CV-chosen rule, and the zoo's choice, each with its interval. The
-curves themselves carry none: the zoo stage writes replicates only at those points.
-Thresholds where Eq. 1 is undefined (every success aborted) are gaps.
+verification curve of the reference model (A) and of the zoo's chosen detector (B; a
+cross-fitted choice is drawn there as a line of its own) carry a light band: the
+per-threshold percentile interval of Eq. 1 over the zoo's episode-bootstrap replicates
+(`verification_offset0_band_s` of zoo_curves.json, the draws of the points' intervals;
+its confidence named from the data). A zoo_curves.json without the band is refused
+(rerun stage zoo). Thresholds where Eq. 1 is undefined (every success aborted) are gaps;
+a band whose upper bound is infinite runs off the top edge.
 """
 
 from __future__ import annotations
@@ -103,6 +108,44 @@ def _bounds(detect: dict[str, Any]) -> dict[str, tuple[float, str]]:
 
 def _y(values: list[float | None]) -> np.ndarray:
     return np.array([np.nan if v is None else v for v in values], dtype=float)
+
+
+#: the band's fill: the curve's colour, this light, no edge, under the lines
+BAND_ALPHA = 0.2
+#: where a band's upper bound is infinite (None in the JSON) the fill runs up to this,
+#: far above any y range (the limits are set explicitly, so it never scales an axis)
+BAND_OPEN_TOP_S = 1e9
+
+
+@dataclass(frozen=True)
+class Band:
+    """A verification curve's per-threshold bootstrap band."""
+
+    low_s: np.ndarray
+    high_s: np.ndarray
+    confidence: float
+
+    def words(self) -> str:
+        return f"{100 * self.confidence:g} % episode bootstrap"
+
+
+def band(entry: dict[str, Any], key: str) -> Band:
+    """The band of `entry`'s verification curve (offset 0), or FigureInputError."""
+    b = (entry.get("curves") or {}).get("verification_offset0_band_s")
+    if not isinstance(b, dict) or not {"lo", "hi", "confidence"} <= set(b):
+        raise FigureInputError(
+            f"zoo_curves.json lacks models.{key}.curves.verification_offset0_band_s; "
+            "rerun stage zoo"
+        )
+    low, high = _y(b["lo"]), _y(b["hi"])
+    high = np.where(np.isnan(high) & np.isfinite(low), BAND_OPEN_TOP_S, high)
+    return Band(low, high, float(b["confidence"]))
+
+
+def _fill(ax: Any, x: np.ndarray, b: Band, colour: str, label: str) -> None:
+    ax.fill_between(
+        x, b.low_s, b.high_s, color=colour, alpha=BAND_ALPHA, linewidth=0, zorder=1, label=label
+    )
 
 
 def single_models(models: dict[str, Any]) -> dict[str, Any]:
@@ -204,7 +247,9 @@ def _reference_panel(
     c = m["curves"]
     thr = np.asarray(c["thresholds"], dtype=float)
     verification = _y(c["verification_offset0_s"])
+    b = band(m, "reference")
     ax.plot(thr, verification, color=ours, lw=1.4, label="verification set")
+    _fill(ax, thr, b, ours, f"verification set, {b.words()}")
     ax.plot(
         thr,
         _y(c["training_cv_s"]),
@@ -244,11 +289,14 @@ def _reference_panel(
 def _models_panel(
     bx: Any,
     models: dict[str, Any],
+    chosen: str | None,
     bounds: dict[str, tuple[float, str]],
     style: Style,
     sample_period_s: float,
 ) -> list[tuple[str, np.ndarray, np.ndarray, str]]:
-    """Panel B; returns each model's curve for the off-scale note."""
+    """Panel B, the band behind the zoo's chosen detector's curve (`chosen`: its entry,
+    drawn as a line of its own when it is a cross-fitted one); returns each model's curve
+    for the off-scale note."""
     curves = []
     for k, (key, entry) in enumerate(single_models(models).items()):
         colour, dash = _colour(k)
@@ -257,10 +305,21 @@ def _models_panel(
         yv = _y(cc["verification_offset0_s"])
         period = decision_period_name(int(entry.get("decision_period", 1)), sample_period_s)
         bx.plot(x, yv, color=colour, lw=1.2, ls=dash, label=f"{model_name(key)} ({period})")
+        if key == chosen:
+            b = band(entry, key)
+            _fill(bx, x, b, colour, f"the zoo's choice ({b.words()})")
         curves.append((model_name(key), x, yv, colour))
         sel = entry["cv_rule"]
         if sel.get("verification_s") is not None:
             _mark(bx, sel["threshold"], sel["verification_s"], "D", colour)
+    if chosen is not None and chosen not in single_models(models):
+        entry, colour = models[chosen], OKABE_ITO["black"]
+        x = np.asarray(entry["curves"]["thresholds"], dtype=float)
+        yv = _y(entry["curves"]["verification_offset0_s"])
+        b = band(entry, chosen)
+        bx.plot(x, yv, color=colour, lw=1.0)
+        _fill(bx, x, b, colour, f"the zoo's choice: {model_name(chosen)}\n({b.words()})")
+        curves.append((model_name(chosen), x, yv, colour))
     for key in ("reactive", "oracle"):
         if key in bounds:
             bx.axhline(bounds[key][0], color=style.policy(key), lw=1.0)
@@ -360,7 +419,12 @@ def make(
     bx.tick_params(labelleft=False)
     top = _reference_panel(ax, models[fcn], bounds, authors, style, sample_period_s)
     _legend_below(ax, ax_key)
-    off_scale = _models_panel(bx, models, bounds, style, sample_period_s)
+    chosen = (zoo.get("best") or {}).get("model")
+    if chosen is not None and chosen not in models:
+        raise FigureInputError(
+            f"zoo_curves.json has no curves of the zoo's choice {chosen!r}; rerun stage zoo"
+        )
+    off_scale = _models_panel(bx, models, chosen, bounds, style, sample_period_s)
     _legend_below(bx, bx_key)
     finite = [v for v in top if np.isfinite(v)]
     y_top = 1.15 * max(finite) if finite else 200.0
