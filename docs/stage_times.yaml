@@ -6,9 +6,9 @@
 measured: 2026-12-15
 machine: the project's 2-core box, nearly idle (docs/timings.md)
 stages_s:
-  train: 552                   # the same training as zoo_train@paper_fcn, idle
+  train: 552                   # idle; zoo_train@paper_fcn copies it (decision 0044)
   ablation: 521                # 9 Hydra jobs
-  zoo_train@paper_fcn: 552
+  zoo_train@paper_fcn: 0      # copies train's fit since decision 0044 (seconds)
   zoo_train@khanna_fcn: 80
   zoo_train@transformer: 66
   zoo_train@minirocket: 62
