@@ -447,3 +447,24 @@ def test_more_sessions_than_folds_are_grouped_and_listed_in_short(tmp_path: Path
     (per,) = [line for line in capsys.readouterr().out.splitlines() if line.startswith("per ")]
     assert "day5" in per and "day6" not in per and per.endswith("; 2 more in --json")
     assert plot.stat().st_size > 10_000
+
+
+def test_long_session_names_are_cut_in_messages_and_words(tmp_path: Path, capsys) -> None:
+    """A session name of any length is quoted in short (issue 28: long values in messages);
+    --json keeps it whole."""
+    table = scores_sessions_table(10, seed=1)
+    first = table.session == table.session.iloc[0]
+    table.loc[first, "session"] = "x" * 5000
+    path = tmp_path / "s.csv"
+    table.to_csv(path, index=False)
+    assert main(["threshold", str(path), "--bootstrap", "200"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert max(len(line) for line in lines) < 400 and any("xxx..." in line for line in lines)
+    out = _json(["threshold", str(path), "--bootstrap", "200"], capsys)
+    assert out["per_session"][0]["session"] == "x" * 5000
+    table.loc[~first, "outcome"] = "failure"
+    scores = traces_from_table(table, "synthetic")
+    with pytest.raises(ScoresError) as err:
+        choose_rule(scores.traces, DEFAULT_THRESHOLDS, np.array([0]), folds=5, seed=0,
+                    session=scores.session)  # fmt: skip
+    assert len(str(err.value)) < 300 and "xxx..." in str(err.value)

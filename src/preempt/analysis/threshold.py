@@ -52,7 +52,10 @@ from preempt.analysis.select import (
 from preempt.detect.rule import NEG, NONE, POS
 from preempt.errors import UserError
 from preempt.makespan.formulas import PAPER_STEP_S, reactive_array
-from preempt.readers import InputFileError
+from preempt.readers import InputFileError, cut, quote
+
+#: the most characters of session names a message quotes (each name is cut too)
+SESSIONS_CHARS = 120
 
 #: The columns of a scores file: required, then optional.
 REQUIRED_COLUMNS = ("attempt", "time_s", "score", "outcome")
@@ -279,7 +282,8 @@ def cross_validate_folds(
     for f in range(folds.count):
         held = folds.fold == f
         if folds.by_session and not (s & ~held).any():
-            out = ", ".join(folds.names[g] for g in np.unique(folds.session[held]))
+            names = (cut(folds.names[g]) for g in np.unique(folds.session[held]))
+            out = cut(", ".join(names), SESSIONS_CHARS)
             raise ScoresError(
                 f"the sessions other than {out} hold no success, so no rule can be chosen "
                 "without them; record successes in more sessions, or drop the session column"
@@ -371,7 +375,7 @@ def caveat(folds: Folds) -> str:
             "between sessions."
         )
     which = (
-        f"Every attempt is of session {folds.names[0]!r}"
+        f"Every attempt is of session {quote(folds.names[0])}"
         if folds.names
         else "Without a session column the attempts count as one session"
     )

@@ -38,6 +38,7 @@ from preempt.analysis.threshold import (
     choose_rule,
     read_scores,
 )
+from preempt.readers import cut
 from preempt.stages.arguments import SEED, SEED_RANGE, integer, real
 
 log = logging.getLogger(__name__)
@@ -162,7 +163,7 @@ def _session_lines(out: dict[str, Any]) -> list[str]:
     """Each session's out-of-fold makespan, and their spread against the interval."""
     rows = out["per_session"]
     shown = [
-        f"{r['session']} {_seconds(r['makespan_s'])} ({r['attempts']} attempts)"
+        f"{cut(r['session'])} {_seconds(r['makespan_s'])} ({r['attempts']} attempts)"
         for r in rows[:SHOWN_SESSIONS]
     ]
     more = f"; {len(rows) - SHOWN_SESSIONS} more in --json" if len(rows) > SHOWN_SESSIONS else ""
